@@ -41,6 +41,7 @@ pub mod process;
 pub mod services;
 pub mod status;
 pub mod wheel;
+pub mod wire;
 
 /// The iceoryx2 this crate is built against, for WaitSets and the like in its users.
 pub use iceoryx2;

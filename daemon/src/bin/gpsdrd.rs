@@ -1,6 +1,6 @@
 //! `gpsdrd`: the fusion daemon. See the crate docs and docs/ARCHITECTURE.md.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
@@ -9,6 +9,7 @@ use gpsdr_daemon::calibration::{self, CalibrationFile, CalibrationLoadError};
 use gpsdr_daemon::config::Config;
 use gpsdr_daemon::feeder::{Feeder, nav_config};
 use gpsdr_daemon::merge::{Input, Merger};
+use gpsdr_daemon::record::{Recorder, RecordingMeta};
 use gpsdr_fusion::Navigator;
 use gpsdr_fusion::startup::Calibration;
 use gpsdr_ipc_types::header::source;
@@ -25,6 +26,11 @@ use tracing::{info, warn};
 struct Args {
     #[command(flatten)]
     process: ProcessArgs,
+    /// Record the exact input sequence fed to the core into DIR (recording.toml,
+    /// inputs.bin, warm-start.toml); `gpsdr replay DIR` gives these poses again, bit for
+    /// bit. About 1 MB a minute. Turns a field problem into a test.
+    #[arg(long, value_name = "DIR")]
+    record: Option<PathBuf>,
 }
 
 fn load_config(path: Option<&Path>) -> anyhow::Result<Config> {
@@ -96,7 +102,10 @@ fn gone<T: Message>(sub: &TopicSubscriber<T>) -> bool {
 }
 
 fn main() -> anyhow::Result<()> {
-    let args = Args::parse().process;
+    let Args {
+        process: args,
+        record,
+    } = Args::parse();
     let cfg = load_config(args.config.as_deref())?;
     if args.print_config {
         print!("{}", cfg.to_toml());
@@ -128,6 +137,24 @@ fn main() -> anyhow::Result<()> {
             }
         },
         None => Navigator::new(nav_cfg),
+    };
+    let mut recorder = match &record {
+        Some(dir) => {
+            let meta = RecordingMeta::new(
+                &cfg.vehicle_id,
+                &hash,
+                cfg.mode,
+                cfg.yaw_lsb_dps,
+                pulse_modulus,
+                cfg.metres_per_pulse,
+            );
+            let warm = saved.map(|c| CalibrationFile::new(&cfg.vehicle_id, &hash, &c));
+            let r = Recorder::create(dir, &meta, warm.as_ref())
+                .with_context(|| format!("--record {}", dir.display()))?;
+            info!(dir = %dir.display(), "recording the core's inputs");
+            Some(r)
+        }
+        None => None,
     };
     let mut feeder = Feeder::new(nav, pulse_modulus);
     let mut merger = Merger::new((!cfg.exact_order).then(|| ns(cfg.max_wait)));
@@ -162,27 +189,37 @@ fn main() -> anyhow::Result<()> {
     let mut last_arrival = Instant::now();
     let mut last_save = Instant::now();
     let mut publish_errors = 0u64;
-    let mut run = |feeder: &mut Feeder, merger: &mut Merger, flush: bool| {
-        let mut out = Vec::new();
-        if flush {
-            out = merger.drain_all();
-        }
-        let mut poses = Vec::new();
-        while let Some(x) = merger.pop() {
-            poses.extend(feeder.feed(&x));
-        }
-        for x in out {
-            poses.extend(feeder.feed(&x));
-        }
-        for p in poses {
-            if let Err(e) = pose_pub.publish(p) {
-                publish_errors += 1;
-                if publish_errors == 1 {
-                    warn!("publishing a pose failed: {e}");
+    let mut run =
+        |feeder: &mut Feeder, merger: &mut Merger, recorder: &mut Option<Recorder>, flush: bool| {
+            let mut out = Vec::new();
+            if flush {
+                out = merger.drain_all();
+            }
+            let mut poses = Vec::new();
+            let mut feed = |x: &Input| {
+                if let Some(r) = recorder.as_mut()
+                    && let Err(e) = r.write(x)
+                {
+                    warn!("recording stopped: {e}");
+                    *recorder = None;
+                }
+                poses.extend(feeder.feed(x));
+            };
+            while let Some(x) = merger.pop() {
+                feed(&x);
+            }
+            for x in out {
+                feed(&x);
+            }
+            for p in poses {
+                if let Err(e) = pose_pub.publish(p) {
+                    publish_errors += 1;
+                    if publish_errors == 1 {
+                        warn!("publishing a pose failed: {e}");
+                    }
                 }
             }
-        }
-    };
+        };
 
     let result = waitset.wait_and_process(|id| {
         let mut gone_sources = Vec::new();
@@ -207,7 +244,7 @@ fn main() -> anyhow::Result<()> {
             info!(source = s, "a sensor publisher left");
             merger.source_gone(s);
         }
-        run(&mut feeder, &mut merger, false);
+        run(&mut feeder, &mut merger, &mut recorder, false);
         if id.has_event_from(&tick) {
             if merger.pending() > 0 && last_arrival.elapsed() >= cfg.stall {
                 warn!(sources = ?merger.describe(), "stalled");
@@ -219,7 +256,13 @@ fn main() -> anyhow::Result<()> {
                         "sensor silent: no longer waited for"
                     );
                 }
-                run(&mut feeder, &mut merger, false);
+                run(&mut feeder, &mut merger, &mut recorder, false);
+            }
+            if let Some(r) = recorder.as_mut()
+                && let Err(e) = r.flush()
+            {
+                warn!("recording stopped: {e}");
+                recorder = None;
             }
             if let Err(e) = status_pub.publish(feeder.status()) {
                 warn!("publishing the status failed: {e}");
@@ -250,7 +293,13 @@ fn main() -> anyhow::Result<()> {
     };
     // What is still waiting goes to the core before the calibration is taken.
     let _ = drain(&gyro, &wheel, &gps, &mut merger);
-    run(&mut feeder, &mut merger, true);
+    run(&mut feeder, &mut merger, &mut recorder, true);
+    if let Some(r) = recorder.as_mut() {
+        match r.flush() {
+            Ok(()) => info!(inputs = r.inputs, "recording complete"),
+            Err(e) => warn!("{e}"),
+        }
+    }
     if let Some(p) = &cfg.calibration_path {
         let now = feeder.navigator().calibration();
         calibration::save(p, &CalibrationFile::new(&cfg.vehicle_id, &hash, &now))?;

@@ -1,6 +1,8 @@
 //! Shared by the daemon's tests: the poses `gpsdr replay` makes, as bus messages.
 #![allow(dead_code)]
 
+pub mod procs;
+
 use std::path::{Path, PathBuf};
 
 use gpsdr_daemon::convert::{InputAges, core_flags, mode_byte};

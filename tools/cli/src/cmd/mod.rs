@@ -6,6 +6,7 @@ pub mod demo;
 pub mod eval;
 pub mod pub_test;
 pub mod replay;
+pub mod replay_recording;
 pub mod services;
 pub mod sim;
 pub mod sub;

@@ -15,9 +15,13 @@ use gpsdr_replay::{Outage, ReplayOptions, replay};
 /// gps.nmea, mapping.toml; docs/FORMATS.md), through the same decoder as the live
 /// sensors, inputs in receive order. Writes one pose per gyro sample. Deterministic:
 /// the same folder gives the same bytes.
+///
+/// On a `gpsdrd --record` folder (recording.toml, inputs.bin) it feeds the recorded
+/// inputs to the core as the daemon did and writes the daemon's poses again, bit for
+/// bit, in `gpsdr sub`'s columns (every field but the publish time).
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
-    /// The drive folder
+    /// The drive folder, or a `gpsdrd --record` folder
     pub dir: PathBuf,
     /// Use this mapping.toml instead of the folder's
     #[arg(long, value_name = "FILE")]
@@ -79,6 +83,9 @@ pub fn options(
 }
 
 pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
+    if gpsdr_daemon::record::Recording::is_recording(&a.dir) {
+        return super::replay_recording::run(a);
+    }
     let opts = options(a.mode, &a.outages, a.mapping.clone(), a.metres_per_pulse);
     let sink: Box<dyn Write> = match &a.out {
         Some(p) => {

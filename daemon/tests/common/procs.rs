@@ -1,0 +1,86 @@
+//! Real processes on a private iceoryx2 bus, for the multi-process tests.
+
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+/// One test's bus: its own iceoryx2 prefix and root, and a scratch directory.
+pub struct TestBus {
+    pub prefix: String,
+    pub root: PathBuf,
+    pub dir: PathBuf,
+}
+
+impl TestBus {
+    pub fn new(name: &str) -> Self {
+        let pid = std::process::id();
+        let dir = std::env::temp_dir().join(format!("gpsdrd-test-{name}-{pid}"));
+        std::fs::create_dir_all(&dir).unwrap();
+        TestBus {
+            prefix: format!("gpsdrt{pid}{}_", &name[..3]),
+            root: dir.join("iox2"),
+            dir,
+        }
+    }
+
+    /// `exe` on this bus, standard input closed.
+    pub fn cmd(&self, exe: &Path) -> Command {
+        let mut c = Command::new(exe);
+        c.env("GPSDR_IOX2_PREFIX", &self.prefix)
+            .env("GPSDR_IOX2_ROOT", &self.root)
+            .stdin(Stdio::null());
+        c
+    }
+}
+
+impl Drop for TestBus {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+        if let Ok(entries) = std::fs::read_dir("/dev/shm") {
+            for e in entries.flatten() {
+                if e.file_name().to_string_lossy().starts_with(&self.prefix) {
+                    let _ = std::fs::remove_file(e.path());
+                }
+            }
+        }
+    }
+}
+
+/// `gpsdr` from gpsdr-cli, built if this test run did not build it.
+pub fn gpsdr_exe() -> PathBuf {
+    let debug = PathBuf::from(env!("CARGO_BIN_EXE_gpsdrd"))
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    let exe = debug.join("gpsdr");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let st = Command::new(cargo)
+        .args(["build", "-q", "-p", "gpsdr-cli", "--bin", "gpsdr"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .status()
+        .unwrap();
+    assert!(st.success() && exe.is_file(), "building gpsdr");
+    exe
+}
+
+/// Reads lines until one contains `what`.
+pub fn first_line_containing(r: &mut impl BufRead, what: &str) {
+    let mut line = String::new();
+    loop {
+        line.clear();
+        assert!(r.read_line(&mut line).unwrap() > 0, "EOF before {what:?}");
+        if line.contains(what) {
+            return;
+        }
+    }
+}
+
+/// Sends `sig` (TERM, INT, KILL) to `pid` with kill(1).
+pub fn kill(pid: u32, sig: &str) {
+    let st = Command::new("kill")
+        .arg(format!("-{sig}"))
+        .arg(pid.to_string())
+        .status()
+        .unwrap();
+    assert!(st.success());
+}

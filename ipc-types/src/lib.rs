@@ -35,6 +35,8 @@ pub mod gyro;
 pub mod header;
 pub mod layout;
 pub mod message;
+#[cfg(feature = "process")]
+pub mod notify;
 pub mod pose;
 #[cfg(feature = "process")]
 pub mod process;

@@ -15,6 +15,7 @@ use gpsdr_fusion::startup::Calibration;
 use gpsdr_ipc_types::header::source;
 use gpsdr_ipc_types::iceoryx2::prelude::*;
 use gpsdr_ipc_types::iceoryx2::waitset::WaitSetRunResult;
+use gpsdr_ipc_types::notify::Notifier;
 use gpsdr_ipc_types::process::{ProcessArgs, init_logging};
 use gpsdr_ipc_types::services::{self, CAN_GYRO, CAN_WHEEL, FUSION_POSE, FUSION_STATUS, GPS_FIX};
 use gpsdr_ipc_types::{Bus, Message, TopicSubscriber};
@@ -178,12 +179,20 @@ fn main() -> anyhow::Result<()> {
     let g_wheel = waitset.attach_notification(wheel.listener())?;
     let g_gps = waitset.attach_notification(gps.listener())?;
     let tick = waitset.attach_interval(cfg.status_interval)?;
+    let mut notifier = Notifier::from_env().context("$NOTIFY_SOCKET")?;
+    // The watchdog's own tick, when systemd asks for pings more often than the status.
+    let _watchdog_tick = match notifier.ping_interval() {
+        Some(every) if every < cfg.status_interval => Some(waitset.attach_interval(every)?),
+        _ => None,
+    };
     info!(
         mapping = %cfg.mapping.display(),
         vehicle = %cfg.vehicle_id,
         exact_order = cfg.exact_order,
         "gpsdrd started"
     );
+    // The pose and status services exist now: a subscriber can see them.
+    notifier.ready("fusing");
 
     let mut failure: Option<anyhow::Error> = None;
     let mut last_arrival = Instant::now();
@@ -222,6 +231,7 @@ fn main() -> anyhow::Result<()> {
         };
 
     let result = waitset.wait_and_process(|id| {
+        notifier.main_loop_tick();
         let mut gone_sources = Vec::new();
         if id.has_event_from(&g_gyro) && gone(&gyro) {
             gone_sources.push(source::CAN_READER);
@@ -291,6 +301,7 @@ fn main() -> anyhow::Result<()> {
         WaitSetRunResult::Interrupt => "SIGINT",
         WaitSetRunResult::StopRequest | WaitSetRunResult::AllEventsHandled => "stop",
     };
+    notifier.stopping();
     // What is still waiting goes to the core before the calibration is taken.
     let _ = drain(&gyro, &wheel, &gps, &mut merger);
     run(&mut feeder, &mut merger, &mut recorder, true);

@@ -157,7 +157,18 @@ pub struct CalibrationSaveError {
 }
 
 /// Writes `f` to `path` atomically: `path.tmp`, fsync, rename over `path`, fsync the directory.
+/// On failure the old file is untouched and the temp file is removed.
 pub fn save(path: &Path, f: &CalibrationFile) -> Result<(), CalibrationSaveError> {
+    save_with_hook(path, f, || {})
+}
+
+/// [`save`], calling `before_rename` between the temp file's fsync and the rename: the
+/// fault tests use it to kill the daemon in that window.
+pub fn save_with_hook(
+    path: &Path,
+    f: &CalibrationFile,
+    before_rename: impl FnOnce(),
+) -> Result<(), CalibrationSaveError> {
     let err = |source| CalibrationSaveError {
         path: path.into(),
         source,
@@ -166,11 +177,15 @@ pub fn save(path: &Path, f: &CalibrationFile) -> Result<(), CalibrationSaveError
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
-    {
-        let mut file = std::fs::File::create(&tmp).map_err(err)?;
-        file.write_all(text.as_bytes()).map_err(err)?;
-        file.sync_all().map_err(err)?;
+    let written = std::fs::File::create(&tmp).and_then(|mut file| {
+        file.write_all(text.as_bytes())?;
+        file.sync_all()
+    });
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(err(e));
     }
+    before_rename();
     std::fs::rename(&tmp, path).map_err(err)?;
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,

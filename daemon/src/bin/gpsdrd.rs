@@ -62,6 +62,27 @@ fn mapping_facts(path: &Path) -> anyhow::Result<(Option<u64>, String)> {
     ))
 }
 
+/// Saves the calibration. The test hook `GPSDR_TEST_PAUSE_BEFORE_CALIBRATION_RENAME_MS=N`
+/// pauses N ms between the temp file's fsync and the rename (saying so on stderr), so
+/// the fault tests can SIGKILL the daemon in that window.
+fn save_calibration(
+    path: &Path,
+    f: &CalibrationFile,
+) -> Result<(), calibration::CalibrationSaveError> {
+    let pause = std::env::var("GPSDR_TEST_PAUSE_BEFORE_CALIBRATION_RENAME_MS")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok());
+    calibration::save_with_hook(path, f, || {
+        if let Some(ms) = pause {
+            eprintln!(
+                "gpsdrd: test hook: between fsync and rename of {}",
+                path.display()
+            );
+            std::thread::sleep(Duration::from_millis(ms));
+        }
+    })
+}
+
 fn ns(d: Duration) -> i64 {
     i64::try_from(d.as_nanos()).unwrap_or(i64::MAX)
 }
@@ -282,8 +303,7 @@ fn main() -> anyhow::Result<()> {
             {
                 let now = feeder.navigator().calibration();
                 if saved.is_none_or(|s| calibration::changed(&s, &now)) {
-                    match calibration::save(p, &CalibrationFile::new(&cfg.vehicle_id, &hash, &now))
-                    {
+                    match save_calibration(p, &CalibrationFile::new(&cfg.vehicle_id, &hash, &now)) {
                         Ok(()) => saved = Some(now),
                         Err(e) => warn!("{e}"),
                     }
@@ -313,7 +333,7 @@ fn main() -> anyhow::Result<()> {
     }
     if let Some(p) = &cfg.calibration_path {
         let now = feeder.navigator().calibration();
-        calibration::save(p, &CalibrationFile::new(&cfg.vehicle_id, &hash, &now))?;
+        save_calibration(p, &CalibrationFile::new(&cfg.vehicle_id, &hash, &now))?;
         info!(path = %p.display(), "calibration saved");
     }
     let m = merger.counts();

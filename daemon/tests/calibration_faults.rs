@@ -1,0 +1,359 @@
+//! The calibration file under faults, with the real daemon as a separate process on the
+//! real RAV4 minute (two `gpsdr-drive-pub` publishers on a private bus):
+//!
+//! - SIGKILL between the temp file's fsync and the rename (a test hook holds the daemon
+//!   there): the old file stays, whole; the next start is warm from it;
+//! - SIGKILL at random moments while saves happen every status tick: the file is always
+//!   a whole calibration, the old one or a new one;
+//! - a corrupt or truncated file is reported, ignored (cold start) and replaced;
+//! - a full disk (a 16 KiB tmpfs, filled): the failure is reported, the old file stays
+//!   and no temp file is left.
+//!
+//! Each prints its figures (saves seen, kills, what was loaded).
+
+mod common;
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+
+use common::procs::{TestBus, kill};
+use gpsdr_daemon::calibration::{self, CalibrationFile, CalibrationLoadError};
+use gpsdr_fusion::startup::Calibration;
+
+fn mapping() -> PathBuf {
+    common::rav4().join("mapping.toml")
+}
+
+fn mapping_hash() -> String {
+    let m = mapping();
+    let text = std::fs::read(&m).unwrap();
+    let cfg: toml::Value = toml::from_str(&String::from_utf8_lossy(&text)).unwrap();
+    let dbc = m.parent().unwrap().join(cfg["dbc"].as_str().unwrap());
+    calibration::mapping_hash(&[&text, &std::fs::read(dbc).unwrap()])
+}
+
+fn old_calibration() -> CalibrationFile {
+    let c = Calibration {
+        gyro_sf: 1.0,
+        gyro_bias_units: 0.5,
+        gyro_bias_sigma_dps: 0.2,
+        odo_scale: 0.42,
+        position: None,
+        heading_deg: None,
+    };
+    CalibrationFile::new("rav4", &mapping_hash(), &c)
+}
+
+fn write_config(bus: &TestBus, cal: &Path, save_interval_s: u64, status_ms: u64) -> PathBuf {
+    let cfg = bus.dir.join("gpsdrd.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "[vehicle]\nid = \"rav4\"\nmapping = {:?}\n[calibration]\npath = {cal:?}\n\
+             save_interval_s = {save_interval_s}\n[status]\ninterval_ms = {status_ms}\n",
+            mapping()
+        ),
+    )
+    .unwrap();
+    cfg
+}
+
+struct Run {
+    daemon: Child,
+    log: std::sync::mpsc::Receiver<String>,
+    publishers: Vec<Child>,
+}
+
+impl Run {
+    /// Log lines until one contains `what` (or `limit` passes).
+    fn wait_for(&self, what: &str, limit: Duration) -> Option<String> {
+        let end = Instant::now() + limit;
+        while let Some(left) = end.checked_duration_since(Instant::now()) {
+            match self.log.recv_timeout(left) {
+                Ok(l) if l.contains(what) => return Some(l),
+                Ok(l) => println!("  gpsdrd: {l}"),
+                Err(_) => return None,
+            }
+        }
+        None
+    }
+
+    /// Until the daemon waits on its WaitSet (iceoryx2 installs its SIGTERM handler on
+    /// the first wait; a SIGTERM before would end it without the exit save).
+    fn until_running(&self) {
+        assert!(
+            self.wait_for("gpsdrd started", Duration::from_secs(20))
+                .is_some(),
+            "gpsdrd started"
+        );
+        std::thread::sleep(Duration::from_millis(500));
+    }
+
+    fn stop(mut self) {
+        for mut p in self.publishers.drain(..) {
+            let _ = p.kill();
+            let _ = p.wait();
+        }
+        let _ = self.daemon.kill();
+        let _ = self.daemon.wait();
+    }
+}
+
+/// gpsdrd (stderr collected line by line) and, with `drive`, both publishers as fast
+/// as the daemon takes the RAV4 minute.
+fn start(bus: &TestBus, cfg: &Path, env: &[(&str, String)], drive: bool) -> Run {
+    let mut cmd = bus.cmd(Path::new(env!("CARGO_BIN_EXE_gpsdrd")));
+    cmd.arg("--config").arg(cfg).stderr(Stdio::piped());
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let mut daemon = cmd.spawn().unwrap();
+    let err = BufReader::new(daemon.stderr.take().unwrap());
+    let (tx, log) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for l in err.lines() {
+            let Ok(l) = l else { break };
+            if tx.send(l).is_err() {
+                break;
+            }
+        }
+    });
+    let mut publishers = Vec::new();
+    if drive {
+        let exe = Path::new(env!("CARGO_BIN_EXE_gpsdr-drive-pub"));
+        for sensor in ["gps", "can"] {
+            publishers.push(
+                bus.cmd(exe)
+                    .args(["--sensor", sensor])
+                    .arg(common::rav4())
+                    .stdout(Stdio::null())
+                    .stderr(Stdio::null())
+                    .spawn()
+                    .unwrap(),
+            );
+        }
+    }
+    Run {
+        daemon,
+        log,
+        publishers,
+    }
+}
+
+#[test]
+fn sigkill_between_fsync_and_rename_keeps_the_old_file_whole() {
+    let bus = TestBus::new("calkill");
+    let cal = bus.dir.join("calibration.toml");
+    calibration::save(&cal, &old_calibration()).unwrap();
+    let old_bytes = std::fs::read(&cal).unwrap();
+    let cfg = write_config(&bus, &cal, 300, 1000);
+    let run = start(
+        &bus,
+        &cfg,
+        &[(
+            "GPSDR_TEST_PAUSE_BEFORE_CALIBRATION_RENAME_MS",
+            "30000".into(),
+        )],
+        true,
+    );
+    assert!(
+        run.wait_for("warm start", Duration::from_secs(20))
+            .is_some(),
+        "warm start from the old file"
+    );
+    // Let the core learn from part of the drive, then ask for the exit save.
+    std::thread::sleep(Duration::from_secs(3));
+    kill(run.daemon.id(), "TERM");
+    assert!(
+        run.wait_for("between fsync and rename", Duration::from_secs(20))
+            .is_some(),
+        "the daemon reached the window"
+    );
+    kill(run.daemon.id(), "KILL");
+    run.stop();
+    let tmp = bus.dir.join("calibration.toml.tmp");
+    let new_bytes = std::fs::read(&tmp).expect("the new file was written and fsynced");
+    assert_eq!(
+        std::fs::read(&cal).unwrap(),
+        old_bytes,
+        "the old file, byte for byte"
+    );
+    assert_ne!(
+        new_bytes, old_bytes,
+        "the new one differed: the window was real"
+    );
+    let loaded = calibration::load(&cal, "rav4", &mapping_hash()).unwrap();
+    assert_eq!(loaded, old_calibration());
+    println!(
+        "killed in the window: {} stayed ({} bytes), the unrenamed new one had {} bytes",
+        cal.display(),
+        old_bytes.len(),
+        new_bytes.len()
+    );
+    // The next start is warm from the old file and replaces it on exit.
+    let run = start(&bus, &cfg, &[], false);
+    assert!(
+        run.wait_for("warm start", Duration::from_secs(20))
+            .is_some()
+    );
+    run.until_running();
+    kill(run.daemon.id(), "TERM");
+    assert!(
+        run.wait_for("calibration saved", Duration::from_secs(20))
+            .is_some()
+    );
+    run.stop();
+    assert!(calibration::load(&cal, "rav4", &mapping_hash()).is_ok());
+}
+
+#[test]
+fn sigkill_at_random_moments_always_leaves_a_whole_calibration() {
+    let bus = TestBus::new("calrandom");
+    let cal = bus.dir.join("calibration.toml");
+    calibration::save(&cal, &old_calibration()).unwrap();
+    // Saves at every 50 ms status tick when the calibration changed.
+    let cfg = write_config(&bus, &cal, 0, 50);
+    // A fixed pseudo-random sequence of kill times, 0.3 to 2.3 s after start.
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut distinct = std::collections::BTreeSet::new();
+    let kills = 12;
+    for _ in 0..kills {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        let after = Duration::from_millis(300 + x % 2000);
+        let run = start(&bus, &cfg, &[], true);
+        std::thread::sleep(after);
+        kill(run.daemon.id(), "KILL");
+        run.stop();
+        let bytes = std::fs::read(&cal).expect("a calibration file is always there");
+        match calibration::load(&cal, "rav4", &mapping_hash()) {
+            Ok(_) => {}
+            Err(e) => panic!(
+                "after a SIGKILL at {after:?}: {e}\n{}",
+                String::from_utf8_lossy(&bytes)
+            ),
+        }
+        distinct.insert(bytes);
+    }
+    println!(
+        "{kills} SIGKILLs at random moments: the file was whole every time, {} distinct versions",
+        distinct.len()
+    );
+    assert!(
+        distinct.len() >= 3,
+        "saves happened between the kills ({} versions)",
+        distinct.len()
+    );
+}
+
+#[test]
+fn corrupt_or_truncated_files_are_reported_ignored_and_replaced() {
+    let bus = TestBus::new("calcorrupt");
+    let cal = bus.dir.join("calibration.toml");
+    let good = {
+        calibration::save(&cal, &old_calibration()).unwrap();
+        std::fs::read_to_string(&cal).unwrap()
+    };
+    let cases: [(&str, Vec<u8>); 3] = [
+        ("truncated", good.as_bytes()[..good.len() / 2].to_vec()),
+        ("garbage", vec![0xff, 0x00, 0x13, 0x37, b'\n', 0xfe]),
+        ("empty", Vec::new()),
+    ];
+    let cfg = write_config(&bus, &cal, 300, 1000);
+    for (what, bytes) in cases {
+        std::fs::write(&cal, &bytes).unwrap();
+        let e = calibration::load(&cal, "rav4", &mapping_hash()).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                CalibrationLoadError::Parse { .. } | CalibrationLoadError::Read { .. }
+            ),
+            "{what}: {e}"
+        );
+        let run = start(&bus, &cfg, &[], false);
+        let line = run
+            .wait_for("cold start", Duration::from_secs(20))
+            .unwrap_or_else(|| panic!("{what}: no cold start reported"));
+        assert!(
+            line.contains("ignored") && line.contains("calibration.toml"),
+            "{what}: {line}"
+        );
+        println!("{what}: {line}");
+        run.until_running();
+        kill(run.daemon.id(), "TERM");
+        assert!(
+            run.wait_for("calibration saved", Duration::from_secs(20))
+                .is_some()
+        );
+        run.stop();
+        assert!(
+            calibration::load(&cal, "rav4", &mapping_hash()).is_ok(),
+            "{what}: replaced by a whole file at exit"
+        );
+    }
+}
+
+#[test]
+fn a_full_disk_is_reported_and_the_old_file_stays() {
+    let bus = TestBus::new("calfull");
+    let dir = bus.dir.join("small");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mounted = std::process::Command::new("mount")
+        .args([
+            "-t",
+            "tmpfs",
+            "-o",
+            "size=16k",
+            "gpsdr-test",
+            dir.to_str().unwrap(),
+        ])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
+        assert!(
+            !ci,
+            "mounting a size-limited tmpfs failed under CI=true (tests run as root)"
+        );
+        eprintln!("FAULT-SKIP a_full_disk: cannot mount a tmpfs here (not root?)");
+        return;
+    }
+    struct Unmount(PathBuf);
+    impl Drop for Unmount {
+        fn drop(&mut self) {
+            let _ = std::process::Command::new("umount").arg(&self.0).status();
+        }
+    }
+    let _unmount = Unmount(dir.clone());
+    let cal = dir.join("calibration.toml");
+    calibration::save(&cal, &old_calibration()).unwrap();
+    let old_bytes = std::fs::read(&cal).unwrap();
+    // Fill the rest of the file system.
+    let _ = std::fs::write(dir.join("filler"), vec![0u8; 64 * 1024]);
+    let cfg = write_config(&bus, &cal, 300, 1000);
+    let run = start(&bus, &cfg, &[], true);
+    assert!(
+        run.wait_for("warm start", Duration::from_secs(20))
+            .is_some()
+    );
+    std::thread::sleep(Duration::from_secs(3));
+    kill(run.daemon.id(), "TERM");
+    let line = run
+        .wait_for("saving the calibration", Duration::from_secs(20))
+        .expect("the failed save is reported");
+    println!("reported: {line}");
+    assert!(line.contains("No space left on device"), "{line}");
+    run.stop();
+    assert_eq!(
+        std::fs::read(&cal).unwrap(),
+        old_bytes,
+        "the old file stays"
+    );
+    assert!(
+        !dir.join("calibration.toml.tmp").exists(),
+        "no temp file is left behind"
+    );
+}

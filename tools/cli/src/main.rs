@@ -1,6 +1,7 @@
 //! `gpsdr`: the command-line tool for gpsdr's bus. One module per subcommand in `cmd/`.
 
 mod cmd;
+mod nmea;
 mod render;
 
 use std::process::ExitCode;

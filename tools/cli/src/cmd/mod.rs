@@ -4,6 +4,7 @@ pub mod c_header;
 pub mod decode;
 pub mod demo;
 pub mod eval;
+pub mod nmea_out;
 pub mod pub_test;
 pub mod replay;
 pub mod services;
@@ -52,6 +53,7 @@ pub enum Command {
     Demo(demo::DemoArgs),
     Replay(replay::ReplayArgs),
     Eval(eval::EvalArgs),
+    NmeaOut(nmea_out::NmeaOutArgs),
     #[command(hide = true)]
     PubTest(pub_test::PubTestArgs),
 }
@@ -67,6 +69,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Demo(a) => demo::run(&a),
         Command::Replay(a) => replay::run(&a),
         Command::Eval(a) => eval::run(&a),
+        Command::NmeaOut(a) => nmea_out::run(&bus, &a),
         Command::PubTest(a) => pub_test::run(&bus, &a),
     }
 }

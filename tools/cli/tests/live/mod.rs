@@ -1,0 +1,253 @@
+//! A live gpsdr on a private iceoryx2 bus, as separate processes: a simulated drive with
+//! a tunnel, `gpsdr-drive-pub` for its GPS and CAN, `gpsdrd`, and `gpsdr sub fusion/pose
+//! --format json` recording every pose. Shared by the consumer tests (nmea-out with gpsd,
+//! the Python reader).
+#![allow(dead_code)]
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::OnceLock;
+use std::thread::JoinHandle;
+
+pub const GPSDR: &str = env!("CARGO_BIN_EXE_gpsdr");
+
+/// The simulated window: `gpsdr sim --scenario demo --seed 1 --from 120 --duration 80`.
+/// The demo's tunnel runs from 150.88 s to 190.88 s on the scenario's clock, 2024-05-02
+/// from 00:00:00 UTC.
+pub const SIM_FROM_S: &str = "120";
+pub const SIM_DURATION_S: &str = "80";
+
+/// Under CI=true a consumer test whose tool is missing fails; elsewhere it says so loudly.
+pub fn is_ci() -> bool {
+    matches!(std::env::var("CI").as_deref(), Ok("true") | Ok("1"))
+}
+
+/// `None` after a loud skip line naming the test; a panic with the same text under CI.
+pub fn skip_or_fail(tag: &str, test: &str, why: &str) -> Option<std::convert::Infallible> {
+    let msg = format!("{tag}: {test}: {why}");
+    if is_ci() {
+        panic!("{msg} (under CI=true this fails: tests/run installs it)");
+    }
+    eprintln!("!! {msg}");
+    eprintln!("!! {tag}: {test} did NOT run");
+    None
+}
+
+/// A private bus (prefix and root) and a scratch folder, removed on drop.
+pub struct TestBus {
+    pub prefix: String,
+    pub root: PathBuf,
+    pub dir: PathBuf,
+}
+
+impl TestBus {
+    pub fn new(name: &str) -> TestBus {
+        let pid = std::process::id();
+        let dir = std::env::temp_dir().join(format!("gpsdr-consumer-{name}-{pid}"));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        TestBus {
+            prefix: format!("gpsdrk{pid}{name}_"),
+            root: dir.join("iox2"),
+            dir,
+        }
+    }
+
+    pub fn cmd(&self, exe: impl AsRef<Path>) -> Command {
+        let mut c = Command::new(exe.as_ref());
+        c.env("GPSDR_IOX2_PREFIX", &self.prefix)
+            .env("GPSDR_IOX2_ROOT", &self.root)
+            .stdin(Stdio::null());
+        c
+    }
+}
+
+impl Drop for TestBus {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+        for e in std::fs::read_dir("/dev/shm")
+            .into_iter()
+            .flatten()
+            .flatten()
+        {
+            if e.file_name().to_string_lossy().starts_with(&self.prefix) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+/// `gpsdrd` and `gpsdr-drive-pub` (package gpsdr-daemon), built once per test binary.
+pub fn daemon_exes() -> (PathBuf, PathBuf) {
+    static BUILT: OnceLock<()> = OnceLock::new();
+    let dir = Path::new(GPSDR).parent().unwrap().to_path_buf();
+    BUILT.get_or_init(|| {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let st = Command::new(cargo)
+            .args(["build", "-q", "-p", "gpsdr-daemon", "--bins"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .status()
+            .expect("running cargo build");
+        assert!(st.success(), "building gpsdrd and gpsdr-drive-pub");
+    });
+    (dir.join("gpsdrd"), dir.join("gpsdr-drive-pub"))
+}
+
+/// Reads lines from a child's stream until one contains `what`; returns it. The rest
+/// of the stream is drained in a thread (so the child never blocks on a full pipe).
+pub fn wait_for_line(stream: impl Read + Send + 'static, what: &str) -> String {
+    let mut r = BufReader::new(stream);
+    let mut line = String::new();
+    loop {
+        line.clear();
+        assert!(r.read_line(&mut line).unwrap() > 0, "EOF before {what:?}");
+        if line.contains(what) {
+            break;
+        }
+    }
+    std::thread::spawn(move || {
+        let mut sink = String::new();
+        while r.read_line(&mut sink).is_ok_and(|n| n > 0) {
+            sink.clear();
+        }
+    });
+    line
+}
+
+/// Sends SIGTERM (the processes' clean exit) and waits.
+pub fn terminate(child: &mut Child) -> std::process::ExitStatus {
+    let _ = Command::new("kill")
+        .arg("-TERM")
+        .arg(child.id().to_string())
+        .status();
+    child.wait().unwrap()
+}
+
+/// Starts a process that reads the pose bus (after its ports are open), e.g. a consumer.
+pub struct Recorder {
+    pub child: Child,
+    lines: JoinHandle<Vec<String>>,
+}
+
+impl Recorder {
+    /// Starts `cmd` with stdout recorded line by line; returns once stderr shows `ready`.
+    pub fn start(mut cmd: Command, ready: &str) -> Recorder {
+        let mut child = cmd
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("spawning {cmd:?}: {e}"));
+        wait_for_line(child.stderr.take().unwrap(), ready);
+        let out = BufReader::new(child.stdout.take().unwrap());
+        let lines = std::thread::spawn(move || out.lines().map_while(Result::ok).collect());
+        Recorder { child, lines }
+    }
+
+    /// SIGTERM, then every line it printed.
+    pub fn stop(mut self) -> (std::process::ExitStatus, Vec<String>) {
+        let st = terminate(&mut self.child);
+        (st, self.lines.join().unwrap())
+    }
+}
+
+/// The simulated drive, gpsdrd and the two publishers.
+pub struct Drive {
+    pub folder: PathBuf,
+    daemon: Child,
+    gps: Child,
+    can: Child,
+}
+
+impl Drive {
+    /// Simulates the drive into the bus's folder (consumers start after this, before `run`).
+    pub fn simulate(bus: &TestBus) -> PathBuf {
+        let folder = bus.dir.join("drive");
+        let out = Command::new(GPSDR)
+            .args(["sim", "--scenario", "demo", "--seed", "1", "--from"])
+            .arg(SIM_FROM_S)
+            .arg("--duration")
+            .arg(SIM_DURATION_S)
+            .arg("--out")
+            .arg(&folder)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "gpsdr sim: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        folder
+    }
+
+    /// Starts gpsdrd, the GPS publisher (its first fixes queued), then the CAN publisher
+    /// at `speed` times real time.
+    pub fn start(bus: &TestBus, folder: &Path, speed: &str) -> Drive {
+        let (gpsdrd, drive_pub) = daemon_exes();
+        let cfg = bus.dir.join("gpsdrd.toml");
+        // The Hyundai's yaw rate comes on a 0.01 deg/s grid (ESP12).
+        std::fs::write(
+            &cfg,
+            format!(
+                "[vehicle]\nid = \"sim\"\nmapping = {:?}\n[core]\nyaw_lsb_dps = 0.01\n\
+                 [calibration]\npath = \"\"\n",
+                folder.join("mapping.toml")
+            ),
+        )
+        .unwrap();
+        let daemon = bus
+            .cmd(&gpsdrd)
+            .arg("--config")
+            .arg(&cfg)
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let mut gps = bus
+            .cmd(&drive_pub)
+            .args(["--sensor", "gps"])
+            .arg(folder)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        wait_for_line(gps.stdout.take().unwrap(), "ready");
+        let can = bus
+            .cmd(&drive_pub)
+            .args(["--sensor", "can", "--speed", speed])
+            .stdout(Stdio::null())
+            .arg(folder)
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        Drive {
+            folder: folder.to_owned(),
+            daemon,
+            gps,
+            can,
+        }
+    }
+
+    /// Waits for the drive's end (the CAN publisher exits), then stops gpsdrd.
+    pub fn finish(mut self) {
+        assert!(self.can.wait().unwrap().success(), "CAN publisher");
+        let _ = self.gps.wait();
+        // Leave the consumers time to take the last poses.
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        assert!(terminate(&mut self.daemon).success(), "gpsdrd on SIGTERM");
+    }
+}
+
+/// `gpsdr sub fusion/pose --format json`, recording.
+pub fn start_pose_recorder(bus: &TestBus) -> Recorder {
+    let mut c = bus.cmd(GPSDR);
+    c.args(["sub", "fusion/pose", "--format", "json"]);
+    Recorder::start(c, "waiting on")
+}
+
+/// Parses JSON lines.
+pub fn json_lines(lines: &[String]) -> Vec<serde_json::Value> {
+    lines
+        .iter()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")))
+        .collect()
+}

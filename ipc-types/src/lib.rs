@@ -41,6 +41,7 @@ pub mod pose;
 #[cfg(feature = "process")]
 pub mod process;
 pub mod services;
+pub mod shm_guard;
 pub mod status;
 pub mod wheel;
 pub mod wire;

@@ -9,7 +9,7 @@ use clap::Args;
 use gpsdr_ipc_types::bus::Bus;
 use gpsdr_ipc_types::header::source;
 use gpsdr_ipc_types::pose::{pose_flags, pose_valid};
-use gpsdr_ipc_types::{BusConfig, HeaderV1, PoseV1, services};
+use gpsdr_ipc_types::{BusConfig, HeaderV1, PoseV1, ServiceId, services};
 
 /// Publish N test poses on gpsdr/fusion/pose (for tests).
 #[derive(Debug, Args)]
@@ -23,6 +23,10 @@ pub struct PubTestArgs {
     /// Before publishing, wait until this many subscribers are connected (at most 10 s)
     #[arg(long, default_value_t = 0)]
     pub wait_subscribers: usize,
+    /// Publish one all-zero message into this service instead (e.g. gps/fix), to test who
+    /// may publish where (tests/deploy/tests/bus_identity.rs)
+    #[arg(long, value_name = "SERVICE")]
+    pub service: Option<String>,
 }
 
 /// The `k`th test pose; `header.seq` and `header.t_publish_ns` are stamped by the publisher.
@@ -76,8 +80,46 @@ pub fn test_pose(k: u64) -> PoseV1 {
     }
 }
 
+/// One default message into `service` (the table's name, with or without `gpsdr/`).
+fn publish_one(bus: &Bus, service: &str) -> anyhow::Result<()> {
+    let id = ServiceId::ALL
+        .into_iter()
+        .find(|id| {
+            let n = id.spec().name;
+            n == service || n.strip_prefix("gpsdr/") == Some(service)
+        })
+        .with_context(|| format!("no service {service:?} (gpsdr services lists them)"))?;
+    match id {
+        ServiceId::GpsFix => {
+            bus.publisher(services::GPS_FIX)?
+                .publish(Default::default())?;
+        }
+        ServiceId::CanWheel => {
+            bus.publisher(services::CAN_WHEEL)?
+                .publish(Default::default())?;
+        }
+        ServiceId::CanGyro => {
+            bus.publisher(services::CAN_GYRO)?
+                .publish(Default::default())?;
+        }
+        ServiceId::FusionPose => {
+            bus.publisher(services::FUSION_POSE)?
+                .publish(Default::default())?;
+        }
+        ServiceId::FusionStatus => {
+            bus.publisher(services::FUSION_STATUS)?
+                .publish(Default::default())?;
+        }
+    }
+    println!("published one message into {}", id.spec().name);
+    Ok(())
+}
+
 pub fn run(bus: &BusConfig, args: &PubTestArgs) -> anyhow::Result<()> {
     let bus = Bus::open("gpsdr-pub-test", bus).context("opening the bus")?;
+    if let Some(s) = &args.service {
+        return publish_one(&bus, s);
+    }
     let mut publisher = bus.publisher(services::FUSION_POSE)?;
     let cycle = Duration::from_millis(args.interval_ms);
     let mut waited = Duration::ZERO;

@@ -84,6 +84,8 @@ pub enum BusOpenError {
     InvalidNodeName { name: String },
     #[error("creating the iceoryx2 node failed")]
     Node(#[source] NodeCreationFailure),
+    #[error(transparent)]
+    Shm(#[from] crate::shm_guard::ShmGuardError),
 }
 
 /// Opening a port on a service from the table failed.
@@ -171,11 +173,16 @@ impl Bus {
         let name = NodeName::new(node_name).map_err(|_| BusOpenError::InvalidNodeName {
             name: node_name.to_owned(),
         })?;
+        // iceoryx2's world-writable management file: another user's is refused, ours is
+        // made 0600 (crate::shm_guard).
+        let prefix = config.prefix.as_deref().unwrap_or("iox2_");
+        crate::shm_guard::check_owner(prefix)?;
         let node = NodeBuilder::new()
             .name(&name)
             .config(&cfg)
             .create::<ipc::Service>()
             .map_err(BusOpenError::Node)?;
+        crate::shm_guard::restrict(prefix)?;
         Ok(Bus { node })
     }
 

@@ -22,7 +22,11 @@ pub enum ShmGuardError {
          the bus's iceoryx2 management file (a denial of service); remove it as root, and \
          start gpsdr before other users' programs (docs/SECURITY.md)"
     )]
-    OwnedByOther { path: PathBuf, owner: u32, ours: u32 },
+    OwnedByOther {
+        path: PathBuf,
+        owner: u32,
+        ours: u32,
+    },
     #[error("{path}: {why}")]
     Io { path: PathBuf, why: String },
 }

@@ -62,6 +62,11 @@ pub struct NmeaOutArgs {
     /// Create a pseudo-terminal and a symlink LINK to it, for other software to open
     #[arg(long, value_name = "LINK")]
     pub pty: Option<PathBuf>,
+    /// Let this group (a name or a gid) read the pseudo-terminal: its slave becomes
+    /// mode 0640 in that group. The bridge for readers that must not be on the bus
+    /// (docs/SECURITY.md); this process must be a member of the group
+    #[arg(long, value_name = "GROUP", requires = "pty")]
+    pub pty_group: Option<String>,
     /// Epochs per second, 1 to 10
     #[arg(long, value_name = "HZ", default_value_t = 1.0)]
     pub rate: f64,
@@ -117,6 +122,11 @@ pub fn run(bus: &BusConfig, args: &NmeaOutArgs) -> anyhow::Result<()> {
         (None, Some(link)) => NmeaPort::pty(link)?,
         (None, None) => unreachable!("clap requires --device or --pty"),
     };
+    if let Some(g) = &args.pty_group {
+        let gid = crate::nmea::port::group_id(g)?;
+        port.share_with_group(gid)
+            .with_context(|| format!("--pty-group {g}"))?;
+    }
 
     let bus = Bus::open("gpsdr-nmea-out", bus).context("opening the bus")?;
     let poses = bus.subscriber(services::FUSION_POSE)?;

@@ -120,6 +120,17 @@ impl NmeaPort {
         })
     }
 
+    /// Lets group `gid` read the pseudo-terminal's slave (mode 0640, group `gid`); others
+    /// keep no access. Only for a pseudo-terminal.
+    pub fn share_with_group(&self, gid: u32) -> io::Result<()> {
+        let Kind::Pty { target, .. } = &self.kind else {
+            return Err(io::Error::other("--pty-group needs --pty"));
+        };
+        std::os::unix::fs::chown(target, None, Some(gid))?;
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(target, std::fs::Permissions::from_mode(0o640))
+    }
+
     /// What a reader opens: the device, or the pseudo-terminal's slave (`/dev/pts/N`).
     pub fn describe(&self) -> String {
         match &self.kind {
@@ -172,4 +183,26 @@ impl Drop for NmeaPort {
             }
         }
     }
+}
+
+/// A group's id from its name (/etc/group) or a number.
+pub fn group_id(group: &str) -> io::Result<u32> {
+    if let Ok(n) = group.parse::<u32>() {
+        return Ok(n);
+    }
+    let text = std::fs::read_to_string("/etc/group")?;
+    text.lines()
+        .filter_map(|l| {
+            let mut f = l.split(':');
+            let name = f.next()?;
+            let gid = f.nth(1)?.parse::<u32>().ok()?;
+            (name == group).then_some(gid)
+        })
+        .next()
+        .ok_or_else(|| {
+            io::Error::new(
+                io::ErrorKind::NotFound,
+                format!("no group {group:?} in /etc/group"),
+            )
+        })
 }

@@ -88,6 +88,9 @@ pub enum CalibrationLoadError {
         #[source]
         source: std::io::Error,
     },
+    /// Too large, or writable by every user (`gpsdr_decode::trusted_file`).
+    #[error(transparent)]
+    Refused(gpsdr_decode::trusted_file::TrustedFileError),
     #[error("parsing {path}: {source}")]
     Parse {
         path: PathBuf,
@@ -114,17 +117,14 @@ pub fn load(
     vehicle_id: &str,
     mapping_hash: &str,
 ) -> Result<CalibrationFile, CalibrationLoadError> {
-    let text = match std::fs::read_to_string(path) {
+    use gpsdr_decode::trusted_file::{MAX_CONFIG_BYTES, TrustedFileError, read_to_string};
+    let text = match read_to_string(path, MAX_CONFIG_BYTES) {
         Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Err(CalibrationLoadError::Missing(path.into()));
+        Err(e) if e.is_not_found() => return Err(CalibrationLoadError::Missing(path.into())),
+        Err(TrustedFileError::Read { path, source }) => {
+            return Err(CalibrationLoadError::Read { path, source });
         }
-        Err(source) => {
-            return Err(CalibrationLoadError::Read {
-                path: path.into(),
-                source,
-            });
-        }
+        Err(e) => return Err(CalibrationLoadError::Refused(e)),
     };
     let f: CalibrationFile =
         toml::from_str(&text).map_err(|source| CalibrationLoadError::Parse {

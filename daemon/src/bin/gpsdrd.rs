@@ -37,8 +37,10 @@ struct Args {
 fn load_config(path: Option<&Path>) -> anyhow::Result<Config> {
     match path {
         Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let text = gpsdr_decode::trusted_file::read_to_string(
+                p,
+                gpsdr_decode::trusted_file::MAX_CONFIG_BYTES,
+            )?;
             let base = p.parent().unwrap_or(Path::new("."));
             Config::from_toml(&text, base).with_context(|| format!("{}", p.display()))
         }

@@ -22,4 +22,5 @@ pub mod gps_fix;
 pub mod gps_time;
 pub mod nmea_line;
 pub mod tnmea;
+pub mod trusted_file;
 pub mod truth;

@@ -43,7 +43,10 @@ fn a_world_writable_calibration_is_ignored_with_the_reason() {
     std::fs::set_permissions(&cal, std::fs::Permissions::from_mode(0o646)).unwrap();
     let e = gpsdr_daemon::calibration::load(&cal, "x", "h").unwrap_err();
     assert!(
-        matches!(e, gpsdr_daemon::calibration::CalibrationLoadError::Refused(_)),
+        matches!(
+            e,
+            gpsdr_daemon::calibration::CalibrationLoadError::Refused(_)
+        ),
         "{e}"
     );
     assert!(e.to_string().contains("chmod o-w"), "{e}");

@@ -19,6 +19,13 @@ use gpsdr_replay::{Outage, ReplayOptions, replay};
 /// the gyro bias), compare each with the drive's truth, print the figures and write
 /// plots and an HTML page. The default drive is the real RAV4 minute in
 /// tests/data/rav4/drive (comma2k19: a Toyota's CAN bus and u-blox fixes).
+///
+/// Then the live run: the same drive through the real system, gpsdr-can and gpsdr-gps
+/// replaying the logs (the GPS log without the outage's sentences) and gpsdrd fusing, as
+/// separate processes on a private iceoryx2 bus, the pose shown as it comes; its error
+/// is compared with the offline motion-aided run's (the same inputs in the same order:
+/// the same poses). Needs gpsdr-gps, gpsdr-can and gpsdrd beside gpsdr (built on the
+/// first run through cargo); `--offline` skips it.
 #[derive(Debug, Args)]
 pub struct DemoArgs {
     /// A drive folder with truth.csv [default: the RAV4 minute in this repository]
@@ -30,6 +37,12 @@ pub struct DemoArgs {
     /// Where the plots, the poses and index.html go
     #[arg(long, value_name = "DIR", default_value = "target/demo")]
     pub out: PathBuf,
+    /// Only the offline replays: skip the live run through the real processes
+    #[arg(long)]
+    pub offline: bool,
+    /// Pace of the live run, times real time (the CAN log's clock)
+    #[arg(long, value_name = "X", default_value_t = 4.0)]
+    pub speed: f64,
 }
 
 fn default_drive() -> PathBuf {
@@ -74,6 +87,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
 
     let mut runs = Vec::new();
     let mut t0 = None;
+    let mut first_summary = None;
     for (name, mode, naive) in [
         ("motion-aided", AidingMode::MotionAided, false),
         ("conventional", AidingMode::Conventional, false),
@@ -101,6 +115,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         })
         .with_context(|| format!("replaying {}", dir.display()))?;
         t0 = Some(s.t0);
+        first_summary.get_or_insert((s.poses, s.yaw_lsb_dps));
         let report = outage_report(&c.samples, &truth, a.outage, s.t0)
             .context("the outage lies outside the drive's truth: choose another --outage")?;
         runs.push(Run {
@@ -157,6 +172,29 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     let page = a.out.join("index.html");
     std::fs::write(&page, html(&dir, a.outage, &runs))
         .with_context(|| format!("writing {}", page.display()))?;
+    if !a.offline {
+        let (poses, lsb) = first_summary.expect("three runs");
+        let live = crate::cmd::demo_live::run(&crate::cmd::demo_live::LiveRun {
+            drive: &dir,
+            outage: a.outage,
+            out: &a.out,
+            speed: a.speed,
+            lsb_dps: lsb,
+            expected: usize::try_from(poses).unwrap_or(usize::MAX),
+            truth: &truth,
+            t0_s: t0,
+        })?;
+        let offline_end = runs[0].report.end_error_m;
+        println!(
+            "  live pipeline: {} of {poses} poses in {:.1} s; at the end of the outage {} \
+             (offline motion-aided: {offline_end:.2} m), max {:.2} m",
+            live.poses,
+            live.wall_s,
+            live.end_error_m
+                .map_or("no position".to_owned(), |e| format!("{e:.2} m")),
+            live.max_error_m
+        );
+    }
     println!(
         "\nplots: {} and {}\nopen {} in a browser",
         track.display(),

@@ -3,6 +3,7 @@
 pub mod c_header;
 pub mod decode;
 pub mod demo;
+pub mod demo_live;
 pub mod eval;
 pub mod nmea_out;
 pub mod pub_test;

@@ -56,21 +56,27 @@ impl Drop for TestBus {
     }
 }
 
-/// `gpsdr` from gpsdr-cli, built if this test run did not build it.
-fn gpsdr_exe() -> PathBuf {
+/// A binary of another package of the workspace, built (if this test run did not
+/// build it) into the same target directory as gpsdrd.
+fn workspace_exe(package: &str, bin: &str) -> PathBuf {
     let debug = PathBuf::from(env!("CARGO_BIN_EXE_gpsdrd"))
         .parent()
         .unwrap()
         .to_path_buf();
-    let exe = debug.join("gpsdr");
+    let exe = debug.join(bin);
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let st = Command::new(cargo)
-        .args(["build", "-q", "-p", "gpsdr-cli", "--bin", "gpsdr"])
+        .args(["build", "-q", "-p", package, "--bin", bin])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .status()
         .unwrap();
-    assert!(st.success() && exe.is_file(), "building gpsdr");
+    assert!(st.success() && exe.is_file(), "building {bin}");
     exe
+}
+
+/// `gpsdr` from gpsdr-cli.
+fn gpsdr_exe() -> PathBuf {
+    workspace_exe("gpsdr-cli", "gpsdr")
 }
 
 fn first_line_containing(r: &mut impl BufRead, what: &str) {
@@ -128,7 +134,16 @@ struct Pipeline {
     can: Child,
 }
 
-fn start(bus: &TestBus, n: usize, lsb: f64, can_speed: &str) -> Pipeline {
+/// Which processes publish the drive.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Publishers {
+    /// The test stand-in `gpsdr-drive-pub`, one per sensor.
+    DrivePub,
+    /// The real sensor processes: `gpsdr-gps --replay gps.tnmea`, `gpsdr-can --replay can.log`.
+    Sensors,
+}
+
+fn start(bus: &TestBus, n: usize, lsb: f64, can_speed: &str, who: Publishers) -> Pipeline {
     let drive = common::rav4();
     let cfg = bus.dir.join("gpsdrd.toml");
     std::fs::write(
@@ -169,22 +184,57 @@ fn start(bus: &TestBus, n: usize, lsb: f64, can_speed: &str) -> Pipeline {
         .stderr(Stdio::inherit())
         .spawn()
         .unwrap();
-    let publisher = Path::new(env!("CARGO_BIN_EXE_gpsdr-drive-pub"));
-    let mut gps = bus
-        .cmd(publisher)
-        .args(["--sensor", "gps"])
-        .arg(&drive)
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // The first fixes are in the daemon's queue before any CAN sample is published.
-    first_line_containing(&mut BufReader::new(gps.stdout.take().unwrap()), "ready");
-    let can = bus
-        .cmd(publisher)
-        .args(["--sensor", "can", "--speed", can_speed])
-        .arg(&drive)
-        .spawn()
-        .unwrap();
+    let (gps, can) = match who {
+        Publishers::DrivePub => {
+            let publisher = Path::new(env!("CARGO_BIN_EXE_gpsdr-drive-pub"));
+            let mut gps = bus
+                .cmd(publisher)
+                .args(["--sensor", "gps"])
+                .arg(&drive)
+                .stdout(Stdio::piped())
+                .spawn()
+                .unwrap();
+            // The first fixes are in the daemon's queue before any CAN sample is published.
+            first_line_containing(&mut BufReader::new(gps.stdout.take().unwrap()), "ready");
+            let can = bus
+                .cmd(publisher)
+                .args(["--sensor", "can", "--speed", can_speed])
+                .arg(&drive)
+                .spawn()
+                .unwrap();
+            (gps, can)
+        }
+        Publishers::Sensors => {
+            // The drive's mapping; every other key at its default (the GPS latency is
+            // the drive folders' 0.2 s).
+            let can_cfg = bus.dir.join("gpsdr-can.toml");
+            std::fs::write(
+                &can_cfg,
+                format!("[can]\nmapping = {:?}\n", drive.join("mapping.toml")),
+            )
+            .unwrap();
+            // Started together, CAN first: start order does not matter (the daemon
+            // waits for both sources in exact order). GPS at speed 0 keeps its fixes
+            // ahead of the poses; the CAN replay's speed sets the pace.
+            let can = bus
+                .cmd(&workspace_exe("gpsdr-can", "gpsdr-can"))
+                .arg("--config")
+                .arg(&can_cfg)
+                .arg("--replay")
+                .arg(drive.join("can.log"))
+                .args(["--speed", can_speed])
+                .spawn()
+                .unwrap();
+            let gps = bus
+                .cmd(&workspace_exe("gpsdr-gps", "gpsdr-gps"))
+                .arg("--replay")
+                .arg(drive.join("gps.tnmea"))
+                .args(["--speed", "0"])
+                .spawn()
+                .unwrap();
+            (gps, can)
+        }
+    };
     Pipeline {
         sub,
         sub_out,
@@ -221,7 +271,7 @@ fn separate_processes_give_the_poses_of_gpsdr_replay_bit_for_bit() {
     // Four times faster passes alone (17 s) but under a parallel suite the subscriber
     // fell behind and the pose service's 64-sample buffer overflowed (the publisher
     // never blocks a consumer: the fusion must not wait for a slow display).
-    let mut p = start(&bus, expected.len(), lsb, "1");
+    let mut p = start(&bus, expected.len(), lsb, "1", Publishers::DrivePub);
     let got: Vec<PoseV1> = (&mut p.sub_out)
         .lines()
         .map(|l| pose_from_json(&l.unwrap()))
@@ -238,12 +288,32 @@ fn separate_processes_give_the_poses_of_gpsdr_replay_bit_for_bit() {
 }
 
 #[test]
+fn the_real_sensor_replays_give_the_poses_of_gpsdr_replay_bit_for_bit() {
+    let (replay, lsb) = common::replay_poses(&common::rav4());
+    let expected: Vec<PoseV1> = replay.iter().map(common::as_message).collect();
+    let bus = TestBus::new("sensors");
+    // At the drive's pace, as above (the pose subscriber must keep up).
+    let mut p = start(&bus, expected.len(), lsb, "1", Publishers::Sensors);
+    let got: Vec<PoseV1> = (&mut p.sub_out)
+        .lines()
+        .map(|l| pose_from_json(&l.unwrap()))
+        .collect();
+    assert_eq!(got.len(), expected.len(), "one pose per gyro sample");
+    stop(p);
+    for (i, g) in got.iter().enumerate() {
+        assert_eq!(g.header.seq, i as u64, "no pose lost");
+    }
+    let (n, first) = common::compare(&expected, &got);
+    assert_eq!(n, 0, "{n} of {} poses differ; first: {first:?}", got.len());
+}
+
+#[test]
 #[ignore = "passes alone at the drive's pace (60 s), failed (timeout) once when run beside the equivalence test in the full suite; not yet traced. Run: cargo nextest run -p gpsdr-daemon --run-ignored only"]
 fn a_killed_gps_publisher_leaves_the_poses_going_in_dead_reckoning() {
     let (replay, lsb) = common::replay_poses(&common::rav4());
     let bus = TestBus::new("gpskill");
     // At the drive's pace, as above.
-    let mut p = start(&bus, replay.len(), lsb, "1");
+    let mut p = start(&bus, replay.len(), lsb, "1", Publishers::DrivePub);
     let mut got = Vec::new();
     let mut killed_at = None;
     let mut line = String::new();

@@ -10,6 +10,9 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::builder::event::EventOpenOrCreateError;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use crate::clock::monotonic_now;
 use crate::message::Message;
 use crate::services::{ServiceSpec, Topic, event_id};
@@ -192,9 +195,21 @@ impl Bus {
     }
 
     /// A publisher for `topic`, with its notifier; the service is created if it does not exist.
+    /// Its `header.seq` counts its own messages, from 0.
     pub fn publisher<T: Message>(
         &self,
         topic: Topic<T>,
+    ) -> Result<TopicPublisher<T>, PortOpenError> {
+        self.publisher_with_seq(topic, &SeqCounter::new())
+    }
+
+    /// A publisher whose `header.seq` comes from `seq`, shared with the other publishers
+    /// given the same counter: a sensor process numbers all its messages, on all its
+    /// services, with one sequence (the daemon's merger orders each process by it).
+    pub fn publisher_with_seq<T: Message>(
+        &self,
+        topic: Topic<T>,
+        seq: &SeqCounter,
     ) -> Result<TopicPublisher<T>, PortOpenError> {
         let spec = topic.spec;
         let service = spec.name;
@@ -213,7 +228,7 @@ impl Bus {
             service: service_factory,
             publisher,
             notifier,
-            next_seq: 0,
+            seq: seq.clone(),
         })
     }
 
@@ -225,8 +240,8 @@ impl Bus {
     ) -> Result<TopicSubscriber<T>, PortOpenError> {
         let spec = topic.spec;
         let service = spec.name;
-        let subscriber = self
-            .open_publish_subscribe::<T>(&spec)?
+        let service_factory = self.open_publish_subscribe::<T>(&spec)?;
+        let subscriber = service_factory
             .subscriber_builder()
             // Explicit, though iceoryx2 defaults to the service's maximum (it is the table's number).
             .buffer_size(spec.subscriber_max_buffer_size)
@@ -239,6 +254,7 @@ impl Bus {
             .map_err(|source| PortOpenError::Listener { service, source })?;
         Ok(TopicSubscriber {
             spec,
+            service: service_factory,
             subscriber,
             listener,
         })
@@ -291,6 +307,26 @@ impl Bus {
     }
 }
 
+/// One sequence of `header.seq` numbers, from 0, shared by the publishers made with it
+/// ([`Bus::publisher_with_seq`]); clones share the count.
+#[derive(Clone, Debug, Default)]
+pub struct SeqCounter(Arc<AtomicU64>);
+
+impl SeqCounter {
+    pub fn new() -> Self {
+        SeqCounter::default()
+    }
+
+    /// The number the next message will get.
+    pub fn peek(&self) -> u64 {
+        self.0.load(Ordering::Relaxed)
+    }
+
+    fn take(&self) -> u64 {
+        self.0.fetch_add(1, Ordering::Relaxed)
+    }
+}
+
 /// A publisher plus the notifier that wakes the subscribers.
 #[derive(Debug)]
 pub struct TopicPublisher<T: Message> {
@@ -298,7 +334,7 @@ pub struct TopicPublisher<T: Message> {
     service: PubSubFactory<T>,
     publisher: Publisher<ipc::Service, T, ()>,
     notifier: Notifier<ipc::Service>,
-    next_seq: u64,
+    seq: SeqCounter,
 }
 
 impl<T: Message> TopicPublisher<T> {
@@ -311,13 +347,13 @@ impl<T: Message> TopicPublisher<T> {
         self.service.dynamic_config().number_of_subscribers()
     }
 
-    /// Stamps `header.seq` (this publisher's count, from 0) and `header.t_publish_ns` (now),
-    /// sends, and wakes the listeners. Returns the number of subscribers reached.
+    /// Stamps `header.seq` (the next number of this publisher's [`SeqCounter`]) and
+    /// `header.t_publish_ns` (now), sends, and wakes the listeners. Returns the number of
+    /// subscribers reached. A failed send still uses up its number (a gap, as a loss).
     pub fn publish(&mut self, mut msg: T) -> Result<usize, PublishError> {
         let header = msg.header_mut();
-        header.seq = self.next_seq;
+        header.seq = self.seq.take();
         header.t_publish_ns = monotonic_now().as_ns();
-        self.next_seq += 1;
         self.publish_as_is(msg)
     }
 
@@ -339,6 +375,7 @@ impl<T: Message> TopicPublisher<T> {
 #[derive(Debug)]
 pub struct TopicSubscriber<T: Message> {
     spec: ServiceSpec,
+    service: PubSubFactory<T>,
     subscriber: Subscriber<ipc::Service, T, ()>,
     listener: Listener<ipc::Service>,
 }
@@ -346,6 +383,11 @@ pub struct TopicSubscriber<T: Message> {
 impl<T: Message> TopicSubscriber<T> {
     pub fn spec(&self) -> &ServiceSpec {
         &self.spec
+    }
+
+    /// Publishers currently connected to the service (from any process).
+    pub fn publisher_count(&self) -> usize {
+        self.service.dynamic_config().number_of_publishers()
     }
 
     /// The listener to attach to a WaitSet (e.g. with `attach_deadline(listener, spec.deadline)`).

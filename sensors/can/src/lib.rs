@@ -9,6 +9,8 @@
 //! An interface that goes away is reopened with back-off.
 
 pub mod config;
+pub mod record;
+pub mod replay;
 pub mod rx;
 
 use std::os::fd::AsRawFd;
@@ -19,6 +21,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use gpsdr_decode::can_mapping::{CanSample, CarMapping, FrameFit, MappingConfig, Travel};
+use gpsdr_decode::can_monitor::{CanMonitor, MonitorCounts};
+use gpsdr_decode::candump::{CanRecord, Iface as LogIface};
 use gpsdr_fusion::time::{MonoTime, Span};
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gyro::gyro_valid;
@@ -30,6 +34,8 @@ use socketcan::{CanFilter, CanSocket, Socket, SocketOptions};
 use tracing::{info, warn};
 
 pub use config::Config;
+use gpsdr_ipc_types::bus::SeqCounter;
+use record::CanRecorder;
 use rx::{Rx, RxFrame};
 
 /// Loads a mapping and the DBC it names (relative to the mapping file).
@@ -101,6 +107,8 @@ pub struct Counts {
     pub other_datagrams: u64,
     pub not_mapped: u64,
     pub zero_padded: u64,
+    /// Mapped frames not used: a repeated alive counter (stale) or a bad checksum.
+    pub dropped_frames: u64,
     pub wheel_published: u64,
     pub gyro_published: u64,
     pub directions: u64,
@@ -111,6 +119,8 @@ pub struct Counts {
     pub kernel_drops: u64,
     pub read_errors: u64,
     pub publish_errors: u64,
+    /// Frames that could not be written to the `--record` file.
+    pub record_errors: u64,
     pub opens: u64,
     pub open_failures: u64,
 }
@@ -119,15 +129,16 @@ impl Counts {
     pub fn line(&self) -> String {
         format!(
             "frames={} error_frames={} remote_frames={} other_datagrams={} not_mapped={} \
-             zero_padded={} wheel={} gyro={} directions={} stamps_kernel={} \
+             zero_padded={} dropped_frames={} wheel={} gyro={} directions={} stamps_kernel={} \
              stamps_across_step={} stamps_missing={} kernel_drops={} read_errors={} \
-             publish_errors={} opens={} open_failures={}",
+             publish_errors={} record_errors={} opens={} open_failures={}",
             self.frames,
             self.error_frames,
             self.remote_frames,
             self.other_datagrams,
             self.not_mapped,
             self.zero_padded,
+            self.dropped_frames,
             self.wheel_published,
             self.gyro_published,
             self.directions,
@@ -137,6 +148,7 @@ impl Counts {
             self.kernel_drops,
             self.read_errors,
             self.publish_errors,
+            self.record_errors,
             self.opens,
             self.open_failures,
         )
@@ -150,9 +162,15 @@ pub enum Out {
     Gyro(GyroSampleV1),
 }
 
-/// Frames to messages through the mapping.
+/// Frames to messages through the mapping. Mapped frames are checked by
+/// `gpsdr_decode`'s [`CanMonitor`] first (alive counters, checksums where known,
+/// lost frames): a stale or corrupt frame is counted and not used, as a drive folder's
+/// replay drops it.
 pub struct Decoder {
     mapping: CarMapping,
+    monitor: CanMonitor,
+    /// The name the frame checks file frames under (they key on the id only).
+    iface: Option<LogIface>,
     latency: Span,
     source_instance: u16,
     gear_hold: Span,
@@ -163,6 +181,8 @@ pub struct Decoder {
 impl Decoder {
     pub fn new(mapping: CarMapping, latency: Span, source_instance: u16, gear_hold: Span) -> Self {
         Decoder {
+            monitor: CanMonitor::new(&mapping),
+            iface: LogIface::new("can"),
             mapping,
             latency,
             source_instance,
@@ -174,6 +194,11 @@ impl Decoder {
 
     pub fn mapping(&self) -> &CarMapping {
         &self.mapping
+    }
+
+    /// What the frame checks counted.
+    pub fn monitor_counts(&self) -> MonitorCounts {
+        self.monitor.counts()
     }
 
     fn header(&self, t_rx: MonoTime) -> HeaderV1 {
@@ -203,10 +228,21 @@ impl Decoder {
             return;
         }
         let mut samples = std::mem::take(&mut self.samples);
-        match self.mapping.decode(t_rx, f.id, f.data(), &mut samples) {
+        let fit = self.mapping.decode(t_rx, f.id, f.data(), &mut samples);
+        match fit {
             FrameFit::NotMapped => counts.not_mapped += 1,
             FrameFit::ZeroPadded { .. } => counts.zero_padded += 1,
             FrameFit::Full => {}
+        }
+        if fit != FrameFit::NotMapped {
+            let checked = self
+                .iface
+                .and_then(|i| CanRecord::new(t_rx, i, f.id, f.extended, f.data()))
+                .is_none_or(|r| self.monitor.check(&r, fit));
+            if !checked {
+                counts.dropped_frames += 1;
+                samples.clear();
+            }
         }
         let mut wheel: Option<WheelSampleV1> = None;
         for s in &samples {
@@ -277,7 +313,7 @@ pub fn filters(ids: &[u32]) -> Vec<CanFilter> {
         .collect()
 }
 
-fn span(d: Duration) -> Span {
+pub(crate) fn span(d: Duration) -> Span {
     Span::from_ns(i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
 }
 
@@ -320,8 +356,23 @@ fn open_iface(cfg: &Config, ids: &[u32]) -> std::io::Result<CanSocket> {
     Ok(sock)
 }
 
-/// The program: reads `cfg.interface` until `stop` is set.
-pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Counts> {
+/// The program: reads `cfg.interface` until `stop` is set; with `record`, also writes
+/// every frame read to that file ([`record`]).
+pub fn run(
+    cfg: &Config,
+    bus: &Bus,
+    stop: Arc<AtomicBool>,
+    record: Option<&Path>,
+) -> anyhow::Result<Counts> {
+    let mut recorder = match record {
+        Some(p) => {
+            let r = CanRecorder::open(p, &cfg.interface)
+                .with_context(|| format!("opening the recording {}", p.display()))?;
+            info!(file = %p.display(), "recording candump -l lines (CLOCK_REALTIME stamps)");
+            Some(r)
+        }
+        None => None,
+    };
     let mapping = load_mapping(&cfg.mapping)?;
     for n in &mapping.notes {
         info!("mapping: {n}");
@@ -333,8 +384,10 @@ pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Cou
         cfg.source_instance,
         span(cfg.gear_hold),
     );
-    let mut wheel_pub = bus.publisher(CAN_WHEEL)?;
-    let mut gyro_pub = bus.publisher(CAN_GYRO)?;
+    // One sequence over the process's services: the daemon's merger orders by it.
+    let seq = SeqCounter::new();
+    let mut wheel_pub = bus.publisher_with_seq(CAN_WHEEL, &seq)?;
+    let mut gyro_pub = bus.publisher_with_seq(CAN_GYRO, &seq)?;
     let max_age = span(cfg.max_stamp_age);
     let mut c = Counts::default();
     let mut outs = Vec::new();
@@ -407,7 +460,7 @@ pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Cou
                 let failed = match rx::wait_readable(fd, cfg.read_timeout) {
                     Ok(false) => None,
                     Ok(true) => {
-                        let r = drain(fd, o, &mut dec, &mut c, max_age, &mut outs);
+                        let r = drain(fd, o, &mut dec, &mut c, max_age, &mut outs, &mut recorder);
                         for m in outs.drain(..) {
                             let r = match m {
                                 Out::Wheel(w) => {
@@ -451,6 +504,11 @@ pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Cou
             }
         }
     }
+    if let Some(rec) = &mut recorder
+        && let Err(e) = rec.flush()
+    {
+        record_failed(&mut c, rec, &e);
+    }
     info!("exit: {}", c.line());
     Ok(c)
 }
@@ -465,6 +523,32 @@ fn drain(
     c: &mut Counts,
     max_age: Span,
     outs: &mut Vec<Out>,
+    recorder: &mut Option<CanRecorder>,
+) -> std::io::Result<()> {
+    let r = drain_frames(fd, o, dec, c, max_age, outs, recorder);
+    if let Some(rec) = recorder
+        && let Err(e) = rec.flush_now_and_then()
+    {
+        record_failed(c, rec, &e);
+    }
+    r
+}
+
+fn record_failed(c: &mut Counts, rec: &CanRecorder, e: &std::io::Error) {
+    c.record_errors += 1;
+    if c.record_errors == 1 {
+        warn!("writing {} failed: {e}", rec.path().display());
+    }
+}
+
+fn drain_frames(
+    fd: std::os::fd::RawFd,
+    o: &mut Open,
+    dec: &mut Decoder,
+    c: &mut Counts,
+    max_age: Span,
+    outs: &mut Vec<Out>,
+    recorder: &mut Option<CanRecorder>,
 ) -> std::io::Result<()> {
     for _ in 0..DRAIN_MAX {
         let f = match rx::recv(fd)? {
@@ -495,6 +579,11 @@ fn drain(
                 warn!("the kernel dropped {new} frame(s): the socket buffer was full");
             }
             o.last_drops = Some(d);
+        }
+        if let Some(rec) = recorder
+            && let Err(e) = rec.frame(&f)
+        {
+            record_failed(c, rec, &e);
         }
         dec.frame(&f, t_rx, c, |m| outs.push(m));
     }

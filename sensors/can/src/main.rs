@@ -1,26 +1,78 @@
-//! `gpsdr-can`: SocketCAN frames to wheel and gyro samples. See the crate docs.
+//! `gpsdr-can`: SocketCAN frames (or a candump log) to wheel and gyro samples. See the crate docs.
 
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 use anyhow::Context;
 use clap::Parser;
+use gpsdr_can::replay::ReplayOptions;
 use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::process::{ProcessArgs, init_logging};
 
 /// gpsdr's CAN reader: SocketCAN frames through the car mapping, published as samples.
+///
+/// Reads the config's `[can] interface` (kernel-filtered to the mapped ids, reopened
+/// with back-off when it goes down), decodes the frames through the car's mapping and
+/// publishes wheel and gyro samples on gpsdr/sensor/can/wheel and .../gyro, numbered
+/// with one sequence. Odd frames are counted (status lines), never fatal.
+///
+/// With --replay it publishes a candump log instead, with the times `gpsdr replay`
+/// gives its samples; with --record it also writes the frames read to a candump log.
 #[derive(Parser, Debug)]
 #[command(name = "gpsdr-can", version)]
 struct Args {
     #[command(flatten)]
     process: ProcessArgs,
+    /// Publish this candump log (`(secs.frac) IFACE ID#DATA` lines, as `candump -l`
+    /// writes) instead of reading the interface.
+    #[arg(long, value_name = "FILE", conflicts_with = "record")]
+    replay: Option<PathBuf>,
+    /// Replay speed on the log's clock: 1 real time, 20 twenty times faster, 0 as fast as
+    /// gpsdrd takes the samples (held to --window messages ahead of its poses).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_speed, requires = "replay")]
+    speed: f64,
+    /// Replay: the log's interface names to read, as if received on `[can] interface`
+    /// (repeat or separate with commas; default: every interface in the log, as a drive
+    /// folder is replayed).
+    #[arg(long, value_name = "NAME", value_delimiter = ',', requires = "replay")]
+    replay_iface: Vec<String>,
+    /// Replay: most messages published ahead of gpsdrd's last pose (while it runs); the
+    /// daemon's wheel and gyro queues hold 64 each.
+    #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u64).range(1..=64), requires = "replay")]
+    window: u64,
+    /// Replay: without a pose from gpsdrd for this long, stop waiting for it (seconds).
+    #[arg(long, default_value_t = 5.0, value_parser = parse_seconds, requires = "replay")]
+    pose_timeout_s: f64,
+    /// Also write every frame read to FILE (appended) in candump -l format, kernel
+    /// stamps on CLOCK_REALTIME, after a `# clock=realtime` line.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
+}
+
+fn parse_speed(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && (0.0..=1000.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err("the speed must be 0 (as fast as taken) to 1000".into())
+    }
+}
+
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && v > 0.0 && v <= 3600.0 {
+        Ok(v)
+    } else {
+        Err("seconds must be > 0 and <= 3600".into())
+    }
 }
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let args = args.process;
-    let cfg = gpsdr_can::load_config(args.config.as_deref())?;
-    if args.print_config {
+    let cfg = gpsdr_can::load_config(args.process.config.as_deref())?;
+    if args.process.print_config {
         print!("{}", cfg.to_toml());
         return Ok(());
     }
@@ -29,7 +81,22 @@ fn main() -> anyhow::Result<()> {
     let s = stop.clone();
     ctrlc::set_handler(move || s.store(true, Ordering::Relaxed))
         .context("installing the SIGINT/SIGTERM handler")?;
-    let bus = Bus::open("gpsdr-can", &args.bus_config()).context("opening the bus")?;
-    gpsdr_can::run(&cfg, &bus, stop)?;
+    let bus = Bus::open("gpsdr-can", &args.process.bus_config()).context("opening the bus")?;
+    match args.replay {
+        Some(path) => {
+            let opts = ReplayOptions {
+                path,
+                speed: args.speed,
+                window: args.window,
+                pose_timeout: Duration::from_secs_f64(args.pose_timeout_s),
+                linger: Duration::from_millis(500),
+                ifaces: args.replay_iface,
+            };
+            gpsdr_can::replay::replay(&cfg, &bus, stop, &opts)?;
+        }
+        None => {
+            gpsdr_can::run(&cfg, &bus, stop, args.record.as_deref())?;
+        }
+    }
     Ok(())
 }

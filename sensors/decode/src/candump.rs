@@ -344,6 +344,10 @@ impl<W: Write> CandumpWriter<W> {
         self.inner.write_all(b"\n")
     }
 
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
+
     pub fn into_inner(self) -> W {
         self.inner
     }

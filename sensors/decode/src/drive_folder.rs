@@ -28,10 +28,11 @@ use crate::can_monitor::{CanMonitor, MonitorCounts, PulseCounts, PulseDelta, Pul
 /// [`PulseTracker::max_pulses_per_s`] for drive folders.
 pub const DEFAULT_MAX_PULSES_PER_S: f64 = 2000.0;
 use crate::candump::{CandumpCounts, CandumpReadError, CandumpReader};
-use crate::gps_epoch::{EpochAssembler, EpochConfig, NmeaCounts};
+use crate::gps_epoch::{EpochConfig, NmeaCounts};
 use crate::gps_fix::GpsFix;
+use crate::gps_log::GpsLogFixes;
 use crate::gps_time::{ValidityClock, ValidityConfig, ValidityCounts};
-use crate::tnmea::{TnmeaReadError, TnmeaReader};
+use crate::tnmea::TnmeaReadError;
 use crate::truth::{TruthError, TruthRow, read_truth};
 
 /// File names in a drive folder.
@@ -317,16 +318,10 @@ pub struct DriveInputs<'m, C, G> {
     mapping: &'m CarMapping,
     cfg: DriveConfig,
     can: CandumpReader<C>,
-    gps: TnmeaReader<G>,
-    asm: EpochAssembler,
-    clock: ValidityClock,
+    gps: GpsLogFixes<G>,
     monitor: CanMonitor,
     can_next: std::collections::VecDeque<DriveInput>,
-    gps_next: std::collections::VecDeque<TimedFix>,
     can_done: bool,
-    gps_done: bool,
-    last_gps_rx: Option<MonoTime>,
-    plain_nmea: Option<bool>,
     other_iface: u64,
     scratch: Vec<CanSample>,
     pulses: PulseTracker,
@@ -344,18 +339,12 @@ impl<'m, C: BufRead, G: BufRead> DriveInputs<'m, C, G> {
     ) -> Result<Self, DriveError> {
         let mut d = DriveInputs {
             mapping,
-            asm: EpochAssembler::new(cfg.epoch),
-            clock: ValidityClock::new(cfg.validity),
+            gps: GpsLogFixes::new(gps, cfg.epoch, cfg.validity),
             monitor: CanMonitor::new(mapping),
             cfg,
             can: CandumpReader::new(can),
-            gps: TnmeaReader::new(gps),
             can_next: Default::default(),
-            gps_next: Default::default(),
             can_done: false,
-            gps_done: false,
-            last_gps_rx: None,
-            plain_nmea: None,
             other_iface: 0,
             scratch: Vec::new(),
             pulses: PulseTracker::new(
@@ -366,9 +355,9 @@ impl<'m, C: BufRead, G: BufRead> DriveInputs<'m, C, G> {
             dropped: 0,
         };
         d.fill_can()?;
-        d.fill_gps()?;
+        d.gps.fill()?;
         let can_clock = d.can.clock().map(str::to_owned);
-        if d.plain_nmea == Some(true) && can_clock.as_deref() != Some("realtime") {
+        if d.gps.is_plain() == Some(true) && can_clock.as_deref() != Some("realtime") {
             return Err(DriveError::PlainNmeaNeedsRealtime { can_clock });
         }
         if let (Some(g), Some(c)) = (d.gps.clock(), can_clock)
@@ -390,11 +379,11 @@ impl<'m, C: BufRead, G: BufRead> DriveInputs<'m, C, G> {
     pub fn counts(&self) -> DriveCounts {
         DriveCounts {
             candump: self.can.counts(),
-            nmea: self.asm.counts().clone(),
-            validity: self.clock.counts(),
+            nmea: self.gps.nmea_counts().clone(),
+            validity: self.gps.validity_clock().counts(),
             can: self.monitor.counts(),
             other_iface: self.other_iface,
-            bad_prefixes: self.gps.bad_prefixes,
+            bad_prefixes: self.gps.bad_prefixes(),
             pulses: self.pulses.counts(),
             dropped_frames: self.dropped,
         }
@@ -402,7 +391,7 @@ impl<'m, C: BufRead, G: BufRead> DriveInputs<'m, C, G> {
 
     /// The UTC -> receive-clock estimator (its offset estimate and counts).
     pub fn validity_clock(&self) -> &ValidityClock {
-        &self.clock
+        self.gps.validity_clock()
     }
 
     fn fill_can(&mut self) -> Result<(), DriveError> {
@@ -444,72 +433,29 @@ impl<'m, C: BufRead, G: BufRead> DriveInputs<'m, C, G> {
         }
         Ok(())
     }
-
-    fn take_fixes(&mut self, t_available: MonoTime) {
-        while let Some(mut fix) = self.asm.next_fix() {
-            if self.plain_nmea == Some(true) {
-                let Some(utc) = fix.utc_unix_ns() else {
-                    continue;
-                };
-                let lat = self.cfg.validity.latency.span().as_ns();
-                fix.t_receive = MonoTime::from_ns(utc + lat);
-                self.gps_next.push_back(TimedFix {
-                    t_valid: Some(MonoTime::from_ns(utc)),
-                    t_available: fix.t_receive,
-                    fix,
-                });
-            } else {
-                let t_valid = self.clock.stamp(&fix);
-                self.gps_next.push_back(TimedFix {
-                    fix,
-                    t_valid,
-                    t_available,
-                });
-            }
-        }
-    }
-
-    fn fill_gps(&mut self) -> Result<(), DriveError> {
-        let timeout = self.cfg.epoch.silence_timeout;
-        while self.gps_next.is_empty() && !self.gps_done {
-            let Some(line) = self.gps.read_line()? else {
-                self.gps_done = true;
-                self.asm.finish();
-                let t = self.last_gps_rx.map_or(MonoTime::ZERO, |t| t + timeout);
-                self.take_fixes(t);
-                break;
-            };
-            self.plain_nmea.get_or_insert(line.t.is_none());
-            // Plain NMEA: epochs close on their last sentence or a time change.
-            let t = line.t.unwrap_or(MonoTime::ZERO);
-            if let Some(prev) = self.last_gps_rx {
-                self.asm.poll(t);
-                self.take_fixes((prev + timeout).min(t));
-            }
-            self.asm.push_line(line.sentence.as_bytes(), t);
-            self.last_gps_rx = Some(t);
-            self.take_fixes(t);
-        }
-        Ok(())
-    }
 }
 
 impl<C: BufRead, G: BufRead> Iterator for DriveInputs<'_, C, G> {
     type Item = Result<DriveInput, DriveError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        if let Err(e) = self.fill_can().and_then(|()| self.fill_gps()) {
+        if let Err(e) = self.fill_can() {
             return Some(Err(e));
         }
+        let gps_t = match self.gps.peek_available() {
+            Ok(t) => t,
+            Err(e) => return Some(Err(e.into())),
+        };
         let can_t = self.can_next.front().map(DriveInput::t_available);
-        let gps_t = self.gps_next.front().map(|f| f.t_available);
+        let gps = |d: &mut Self| match d.gps.next_fix() {
+            Ok(f) => f.map(|f| Ok(DriveInput::Gps(f))),
+            Err(e) => Some(Err(e.into())),
+        };
         match (can_t, gps_t) {
             (None, None) => None,
-            (Some(c), Some(g)) if g < c => {
-                self.gps_next.pop_front().map(|f| Ok(DriveInput::Gps(f)))
-            }
+            (Some(c), Some(g)) if g < c => gps(self),
             (Some(_), _) => self.can_next.pop_front().map(Ok),
-            (None, Some(_)) => self.gps_next.pop_front().map(|f| Ok(DriveInput::Gps(f))),
+            (None, Some(_)) => gps(self),
         }
     }
 }

@@ -3,7 +3,8 @@
 //! - NMEA 0183 lines to one [`gps_fix::GpsFix`] per receiver cycle ([`gps_epoch`]).
 //! - CAN frames to wheel, yaw-rate and direction samples through a DBC file and a
 //!   per-car mapping ([`can_signal`], [`can_mapping`]).
-//! - The log formats: candump `-l` text ([`candump`]) and timestamped NMEA ([`tnmea`]).
+//! - The log formats: candump `-l` text ([`candump`]) and timestamped NMEA ([`tnmea`]);
+//!   a GPS log as timed fixes ([`gps_log`]), as a drive folder replays it.
 //!
 //! Units are in the names (`speed_mps`, `yaw_rate_ccw_dps`); yaw rate is
 //! counter-clockwise positive and course is clockwise from true north, as in
@@ -19,6 +20,7 @@ pub mod candump;
 pub mod drive_folder;
 pub mod gps_epoch;
 pub mod gps_fix;
+pub mod gps_log;
 pub mod gps_time;
 pub mod nmea_line;
 pub mod tnmea;

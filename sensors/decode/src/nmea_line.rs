@@ -103,7 +103,8 @@ pub fn with_checksum(body: &str) -> String {
     format!("${body}*{c:02X}")
 }
 
-pub(crate) fn trim_eol(mut raw: &[u8]) -> &[u8] {
+/// `raw` without its trailing `\r` and `\n` bytes.
+pub fn trim_eol(mut raw: &[u8]) -> &[u8] {
     while let [rest @ .., b'\r' | b'\n'] = raw {
         raw = rest;
     }

@@ -116,6 +116,10 @@ impl<W: Write> TnmeaWriter<W> {
         )
     }
 
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
+
     pub fn into_inner(self) -> W {
         self.inner
     }

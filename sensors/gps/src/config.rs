@@ -71,6 +71,11 @@ pub struct Config {
     pub status_interval: Duration,
 }
 
+/// The receiver's output latency by default, ms: that of `gpsdr_decode`'s drive folders
+/// ([`gpsdr_decode::gps_time::DEFAULT_LATENCY_SOURCE`]), so a live fix, a replayed log and
+/// `gpsdr replay` put the same time of validity on the same epoch.
+pub const DEFAULT_LATENCY_MS: u64 = 200;
+
 /// Baud rates a serial GPS receiver uses.
 pub const BAUDS: [u32; 8] = [1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200];
 
@@ -93,7 +98,7 @@ impl Config {
             reopen_backoff_max: ms(raw.serial.reopen_backoff_max_ms.unwrap_or(5000)),
             silence_timeout: ms(raw.epoch.silence_timeout_ms.unwrap_or(300)),
             cycles_to_learn: raw.epoch.cycles_to_learn.unwrap_or(2),
-            latency: ms(raw.fix.latency_ms.unwrap_or(0)),
+            latency: ms(raw.fix.latency_ms.unwrap_or(DEFAULT_LATENCY_MS)),
             source_instance: raw.fix.source_instance.unwrap_or(0),
             status_interval: Duration::from_secs(raw.status.interval_s.unwrap_or(10)),
         };
@@ -149,7 +154,9 @@ impl Config {
              cycles_to_learn = {learn}\n\
              \n\
              [fix]\n\
-             # The receiver's output latency: t_valid = t_receive - latency.\n\
+             # The receiver's output latency: t_valid = t_receive - latency (live), and the\n\
+             # latency of the UTC -> log-clock mapping in --replay (as `gpsdr replay`'s).\n\
+             # The default is the u-blox M8's median on the comma2k19 RAV4 minute.\n\
              latency_ms = {lat}\n\
              # header.source_instance of every fix (a second receiver would be 1).\n\
              source_instance = {inst}\n\
@@ -186,6 +193,12 @@ mod tests {
             "regenerate: gpsdr-gps --print-config"
         );
         assert_eq!(Config::from_toml(example).unwrap(), defaults);
+    }
+
+    #[test]
+    fn the_default_latency_is_the_drive_folders() {
+        let drive = gpsdr_decode::gps_time::ValidityConfig::default().latency;
+        assert_eq!(drive.span().as_ns(), DEFAULT_LATENCY_MS as i64 * 1_000_000);
     }
 
     #[test]

@@ -7,6 +7,8 @@
 //! ([`run`]); nothing a receiver sends can stop the loop.
 
 pub mod config;
+pub mod record;
+pub mod replay;
 
 use std::io::{self, Read};
 use std::path::Path;
@@ -14,9 +16,11 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use anyhow::Context;
 use gpsdr_decode::gps_epoch::{EpochAssembler, EpochConfig, NmeaCounts};
 use gpsdr_decode::gps_fix::GpsFix;
 use gpsdr_fusion::time::{MonoTime, Span};
+use gpsdr_ipc_types::bus::SeqCounter;
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gps_fix::gps_fix_valid as v;
 use gpsdr_ipc_types::header::source;
@@ -25,6 +29,7 @@ use gpsdr_ipc_types::{Bus, GpsFixV1, HeaderV1, TopicPublisher};
 use tracing::{info, warn};
 
 pub use config::Config;
+use record::NmeaRecorder;
 
 /// Longest line kept; a longer run of bytes without `\n` is cut here and rejected as too long.
 pub const MAX_LINE_BYTES: usize = 256;
@@ -122,6 +127,8 @@ pub struct Stats {
     pub opens: u64,
     pub open_failures: u64,
     pub partial_lines_dropped: u64,
+    /// Lines that could not be written to the `--record` file.
+    pub record_errors: u64,
     /// Total time the device was gone, over all outages.
     pub gone_total: Duration,
     pub last_outage: Option<Duration>,
@@ -133,8 +140,8 @@ fn counts_line(c: &NmeaCounts, s: &Stats) -> String {
     format!(
         "fixes={} lines={} used={} skipped={} rejected={} bad_checksum={} non_ascii={} \
          too_long={} not_a_sentence={} truncated={} malformed={} late={} comments={} bytes={} \
-         partial_lines_dropped={} read_errors={} publish_errors={} opens={} open_failures={} \
-         gone_total_s={:.3} last_outage_s={}",
+         partial_lines_dropped={} read_errors={} publish_errors={} record_errors={} opens={} \
+         open_failures={} gone_total_s={:.3} last_outage_s={}",
         s.fixes_published,
         c.lines,
         c.used,
@@ -152,6 +159,7 @@ fn counts_line(c: &NmeaCounts, s: &Stats) -> String {
         s.partial_lines_dropped,
         s.read_errors,
         s.publish_errors,
+        s.record_errors,
         s.opens,
         s.open_failures,
         s.gone_total.as_secs_f64(),
@@ -180,13 +188,30 @@ enum Device {
     },
 }
 
-fn span(d: Duration) -> Span {
+pub(crate) fn span(d: Duration) -> Span {
     Span::from_ns(i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
 }
 
-/// The program: reads `cfg.device` until `stop` is set, publishing every fix.
-pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Stats> {
-    let mut publisher: TopicPublisher<GpsFixV1> = bus.publisher(GPS_FIX)?;
+/// The program: reads `cfg.device` until `stop` is set, publishing every fix; with
+/// `record`, also writes every line read to that file ([`record`]).
+pub fn run(
+    cfg: &Config,
+    bus: &Bus,
+    stop: Arc<AtomicBool>,
+    record: Option<&Path>,
+) -> anyhow::Result<Stats> {
+    // One sequence over the process's services (today the one fix service).
+    let seq = SeqCounter::new();
+    let mut publisher: TopicPublisher<GpsFixV1> = bus.publisher_with_seq(GPS_FIX, &seq)?;
+    let mut recorder = match record {
+        Some(p) => {
+            let r = NmeaRecorder::open(p)
+                .with_context(|| format!("opening the recording {}", p.display()))?;
+            info!(file = %p.display(), "recording timestamped NMEA on CLOCK_REALTIME");
+            Some(r)
+        }
+        None => None,
+    };
     let mut asm = EpochAssembler::new(EpochConfig {
         silence_timeout: span(cfg.silence_timeout),
         cycles_to_learn: cfg.cycles_to_learn,
@@ -272,7 +297,22 @@ pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Sta
                 Ok(n) => {
                     let t = monotonic_now();
                     stats.bytes += n as u64;
-                    splitter.push(&buf[..n], t, |line, t0| asm.push_line(line, t0));
+                    match &mut recorder {
+                        None => splitter.push(&buf[..n], t, |line, t0| asm.push_line(line, t0)),
+                        Some(r) => {
+                            r.note_clocks();
+                            splitter.push(&buf[..n], t, |line, t0| {
+                                if let Err(e) = r.line(line, t0) {
+                                    stats.record_errors += 1;
+                                    if stats.record_errors == 1 {
+                                        warn!("writing {} failed: {e}", r.path().display());
+                                    }
+                                }
+                                asm.push_line(line, t0)
+                            });
+                            let _ = r.flush_now_and_then();
+                        }
+                    }
                 }
                 Err(e)
                     if matches!(
@@ -301,6 +341,12 @@ pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Sta
                 }
             }
         }
+    }
+    if let Some(r) = &mut recorder
+        && let Err(e) = r.flush()
+    {
+        stats.record_errors += 1;
+        warn!("writing {} failed: {e}", r.path().display());
     }
     asm.finish();
     while let Some(fix) = asm.next_fix() {

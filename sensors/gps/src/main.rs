@@ -1,26 +1,71 @@
-//! `gpsdr-gps`: NMEA from a serial port to `gpsdr/sensor/gps/fix`. See the crate docs.
+//! `gpsdr-gps`: NMEA from a serial port (or a log) to `gpsdr/sensor/gps/fix`. See the crate docs.
 
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 use anyhow::Context;
 use clap::Parser;
+use gpsdr_gps::replay::ReplayOptions;
 use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::process::{ProcessArgs, init_logging};
 
 /// gpsdr's GPS reader: NMEA from a serial port, published as GPS fixes.
+///
+/// Reads the receiver named by the config's `[serial] device` (reopened with back-off
+/// when it vanishes), assembles each cycle's sentences into one fix and publishes it on
+/// gpsdr/sensor/gps/fix. Bad bytes and sentences are counted (status lines), never fatal.
+///
+/// With --replay it publishes a log instead, with the times `gpsdr replay` gives its
+/// fixes; with --record it also writes what the receiver sends to a file.
 #[derive(Parser, Debug)]
 #[command(name = "gpsdr-gps", version)]
 struct Args {
     #[command(flatten)]
     process: ProcessArgs,
+    /// Publish this log instead of reading the device: timestamped NMEA
+    /// (`(secs.frac) $GPGGA,...` lines under a `# clock=` header, docs/FORMATS.md) or plain NMEA.
+    #[arg(long, value_name = "FILE", conflicts_with = "record")]
+    replay: Option<PathBuf>,
+    /// Replay speed on the log's clock: 1 real time, 20 twenty times faster, 0 as fast as
+    /// gpsdrd takes the fixes (held to --fixes-ahead fixes ahead of its poses).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_speed, requires = "replay")]
+    speed: f64,
+    /// Replay: most fixes published ahead of gpsdrd's last pose (while it runs).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..=12), requires = "replay")]
+    fixes_ahead: u64,
+    /// Replay: without a pose from gpsdrd for this long, stop waiting for it (seconds).
+    #[arg(long, default_value_t = 5.0, value_parser = parse_seconds, requires = "replay")]
+    pose_timeout_s: f64,
+    /// Also write every line the receiver sends to FILE (appended), as timestamped NMEA
+    /// on CLOCK_REALTIME with a `# clock=realtime` header: the clock candump -l uses.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
+}
+
+fn parse_speed(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && (0.0..=1000.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err("the speed must be 0 (as fast as taken) to 1000".into())
+    }
+}
+
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && v > 0.0 && v <= 3600.0 {
+        Ok(v)
+    } else {
+        Err("seconds must be > 0 and <= 3600".into())
+    }
 }
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let args = args.process;
-    let cfg = gpsdr_gps::load_config(args.config.as_deref())?;
-    if args.print_config {
+    let cfg = gpsdr_gps::load_config(args.process.config.as_deref())?;
+    if args.process.print_config {
         print!("{}", cfg.to_toml());
         return Ok(());
     }
@@ -29,7 +74,21 @@ fn main() -> anyhow::Result<()> {
     let s = stop.clone();
     ctrlc::set_handler(move || s.store(true, Ordering::Relaxed))
         .context("installing the SIGINT/SIGTERM handler")?;
-    let bus = Bus::open("gpsdr-gps", &args.bus_config()).context("opening the bus")?;
-    gpsdr_gps::run(&cfg, &bus, stop)?;
+    let bus = Bus::open("gpsdr-gps", &args.process.bus_config()).context("opening the bus")?;
+    match args.replay {
+        Some(path) => {
+            let opts = ReplayOptions {
+                path,
+                speed: args.speed,
+                fixes_ahead: args.fixes_ahead as usize,
+                pose_timeout: Duration::from_secs_f64(args.pose_timeout_s),
+                linger: Duration::from_millis(500),
+            };
+            gpsdr_gps::replay::replay(&cfg, &bus, stop, &opts)?;
+        }
+        None => {
+            gpsdr_gps::run(&cfg, &bus, stop, args.record.as_deref())?;
+        }
+    }
     Ok(())
 }

@@ -193,7 +193,11 @@ fn check_fix(f: &GpsFixV1, k: u32, seq: u64, window: (i64, i64)) {
         (window.0..=window.1).contains(&t_rx),
         "epoch {k}: receive time {t_rx} outside the write window {window:?}"
     );
-    assert_eq!(f.header.t_valid_ns, t_rx, "latency 0");
+    assert_eq!(
+        f.header.t_valid_ns,
+        t_rx - 200_000_000,
+        "the default latency, 0.2 s"
+    );
     assert!(f.header.t_publish_ns >= t_rx);
     let all = v::UTC | v::LAT_LON | v::ALT_MSL | v::SPEED | v::COURSE | v::HDOP | v::NUM_SATS;
     assert_eq!(f.valid_mask, all, "epoch {k}");

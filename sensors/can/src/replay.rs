@@ -1,0 +1,181 @@
+//! `gpsdr-can --replay candump.log`: a candump log published as the live reader would
+//! have, through the same [`Decoder`] (mapping, frame checks, gear hold).
+//!
+//! Each frame's receive time is its logged stamp, on the log's clock, as `gpsdr replay`
+//! takes it: no clock conversion (the live reader moves kernel stamps onto the monotonic
+//! clock; a log's stamps are already the data clock). The log's interfaces are all read
+//! by default, as a drive folder is; `--replay-iface` names the ones to read (the RAV4
+//! log has can0, can1, can128 and can129; its mapped messages are on can0). Frames are
+//! taken as received on the configured interface.
+//!
+//! Pacing ([`gpsdr_pace`]): `--speed` holds each message to its time; with `gpsdrd`
+//! running, at most `--window` messages are published ahead of its last pose's
+//! `gyro_seq` (one sequence over the wheel and gyro services), so nothing overflows.
+
+use std::fs::File;
+use std::io::BufReader;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use anyhow::Context;
+use gpsdr_decode::candump::CandumpReader;
+use gpsdr_ipc_types::Bus;
+use gpsdr_ipc_types::bus::SeqCounter;
+use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
+use gpsdr_pace::{PosePacer, SpeedClock, sleep_unless_stopped, wait_until};
+use tracing::{info, warn};
+
+use crate::rx::RxFrame;
+use crate::{Config, Counts, Decoder, Out, load_mapping, span};
+
+/// How a log is replayed.
+#[derive(Clone, Debug)]
+pub struct ReplayOptions {
+    pub path: PathBuf,
+    /// 1 real time, 20 twenty times faster, 0 as fast as the daemon takes them.
+    pub speed: f64,
+    /// Most messages published ahead of the daemon's last pose.
+    pub window: u64,
+    /// Give up pacing by the daemon after this long without a pose.
+    pub pose_timeout: Duration,
+    /// Stay this long after the end (and after the daemon caught up) before leaving.
+    pub linger: Duration,
+    /// The log's interfaces to read; empty: all.
+    pub ifaces: Vec<String>,
+}
+
+/// What a replay counted beyond [`Counts`].
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ReplayStats {
+    pub counts: Counts,
+    /// Frames of interfaces not in `--replay-iface`.
+    pub other_iface: u64,
+    /// Log lines that are not frames (skipped).
+    pub rejected_lines: u64,
+}
+
+/// Replays `opts.path` until its end or `stop`.
+pub fn replay(
+    cfg: &Config,
+    bus: &Bus,
+    stop: Arc<AtomicBool>,
+    opts: &ReplayOptions,
+) -> anyhow::Result<ReplayStats> {
+    let mapping = load_mapping(&cfg.mapping)?;
+    let mut dec = Decoder::new(
+        mapping,
+        span(cfg.latency),
+        cfg.source_instance,
+        span(cfg.gear_hold),
+    );
+    let file = File::open(&opts.path)
+        .with_context(|| format!("opening the replay log {}", opts.path.display()))?;
+    let mut log = CandumpReader::new(BufReader::with_capacity(1 << 16, file));
+    let seq = SeqCounter::new();
+    let mut wheel_pub = bus.publisher_with_seq(CAN_WHEEL, &seq)?;
+    let mut gyro_pub = bus.publisher_with_seq(CAN_GYRO, &seq)?;
+    let mut pacer = PosePacer::new(bus, opts.pose_timeout, opts.speed)?;
+    let mut clock = SpeedClock::new(opts.speed);
+    let mut st = ReplayStats::default();
+    info!(
+        log = %opts.path.display(),
+        ifaces = ?opts.ifaces,
+        speed = opts.speed,
+        "replaying; waiting for subscribers"
+    );
+    // The services keep no history: nothing published before a subscriber would reach it.
+    if !wait_until(&stop, || {
+        wheel_pub.subscriber_count() > 0 && gyro_pub.subscriber_count() > 0
+    }) {
+        return Ok(st);
+    }
+    let c = &mut st.counts;
+    let mut outs = Vec::new();
+    let mut last_gyro_seq: Option<u64> = None;
+    let mut stopped = false;
+    'log: while let Some(r) = log.read_record().context("reading the replay log")? {
+        if !opts.ifaces.is_empty() && !opts.ifaces.iter().any(|i| i == r.iface.as_str()) {
+            st.other_iface += 1;
+            continue;
+        }
+        if r.fd {
+            // The live socket reads classical frames only.
+            c.other_datagrams += 1;
+            continue;
+        }
+        c.frames += 1;
+        let mut data = [0u8; 8];
+        let n = r.data().len().min(8);
+        data[..n].copy_from_slice(&r.data()[..n]);
+        let f = RxFrame {
+            id: r.id,
+            extended: r.extended,
+            remote: r.remote,
+            error: false,
+            len: n as u8,
+            data,
+            stamp_realtime_ns: None,
+            drops: None,
+        };
+        dec.frame(&f, r.t, c, |m| outs.push(m));
+        for m in outs.drain(..) {
+            let t = match &m {
+                Out::Wheel(w) => w.header.t_receive_ns,
+                Out::Gyro(g) => g.header.t_receive_ns,
+            };
+            if !clock.hold(t, &stop) {
+                stopped = true;
+                break 'log;
+            }
+            let s = seq.peek();
+            let w = opts.window;
+            if s >= w && !pacer.until(&stop, |p| s <= p.gyro_seq + w)? {
+                stopped = true;
+                break 'log;
+            }
+            let r = match m {
+                Out::Wheel(w) => wheel_pub.publish(w).map(|_| &mut c.wheel_published),
+                Out::Gyro(g) => {
+                    last_gyro_seq = Some(s);
+                    gyro_pub.publish(g).map(|_| &mut c.gyro_published)
+                }
+            };
+            match r {
+                Ok(n) => *n += 1,
+                Err(e) => {
+                    c.publish_errors += 1;
+                    if c.publish_errors == 1 {
+                        warn!("publishing failed: {e}");
+                    }
+                }
+            }
+        }
+    }
+    if !stopped {
+        // Stay until the daemon has used the last gyro sample, then a little longer.
+        if let Some(last) = last_gyro_seq {
+            stopped = !pacer.drain(&stop, None, |p| p.gyro_seq >= last)?;
+        }
+        if !stopped {
+            sleep_unless_stopped(opts.linger, &stop);
+        }
+    }
+    st.rejected_lines = log.counts().rejected;
+    let m = dec.monitor_counts();
+    info!(
+        "replay exit{}: {} other_iface={} rejected_lines={} stale={} lost_by_counter={} \
+         lost_by_time={} bad_checksums={} next_seq={}",
+        if stopped { " (stopped)" } else { "" },
+        st.counts.line(),
+        st.other_iface,
+        st.rejected_lines,
+        m.stale,
+        m.lost_by_counter,
+        m.lost_by_time,
+        m.bad_checksums,
+        seq.peek(),
+    );
+    Ok(st)
+}

@@ -1,0 +1,239 @@
+//! # gpsdr-pace: how fast `gpsdr-gps --replay` and `gpsdr-can --replay` publish
+//!
+//! Two holds, both on the data clock (the log's stamps, which are the messages'
+//! receive times):
+//!
+//! - [`SpeedClock`]: a message stamped `t` is not published before
+//!   `(t - t_first) / speed` of wall time has passed since the first (speed 1: real
+//!   time, 20: twenty times faster, 0: no hold);
+//! - [`PosePacer`]: back-pressure from `gpsdrd`. iceoryx2's services here overflow (the
+//!   oldest sample is dropped) rather than block a publisher, so a replay that runs
+//!   ahead of the daemon would lose samples. The pacer subscribes to
+//!   `gpsdr/fusion/pose` and holds the replay until the daemon's last pose says it has
+//!   caught up: the CAN replay keeps at most a window of messages ahead of the last
+//!   pose's `gyro_seq`, the GPS replay a few fixes ahead of its `t_receive_ns`. The
+//!   result does not depend on scheduling, so a replay over the bus gives the poses
+//!   of `gpsdr replay`, bit for bit.
+//!
+//! Without a daemon (no publisher on the pose service) there is nothing to pace by:
+//! at a speed above 0 the speed is the only hold; at speed 0 the pacer waits for the
+//! daemon's poses up to its timeout and then publishes unpaced (logged).
+//!
+//! The loops never wait on iceoryx2's node or a WaitSet (that would install iceoryx2's
+//! own SIGTERM handler): they sleep in short steps and watch the process's stop flag.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use gpsdr_ipc_types::bus::{PortOpenError, SubscribeReceiveError};
+use gpsdr_ipc_types::services::FUSION_POSE;
+use gpsdr_ipc_types::{Bus, PoseV1, TopicSubscriber};
+use tracing::{info, warn};
+
+/// Longest single sleep: bounds the reaction to the stop flag.
+const STEP: Duration = Duration::from_millis(10);
+
+/// Sleeps `d` in short steps; false if `stop` was set meanwhile.
+pub fn sleep_unless_stopped(d: Duration, stop: &AtomicBool) -> bool {
+    let end = Instant::now() + d;
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            return false;
+        }
+        let now = Instant::now();
+        if now >= end {
+            return true;
+        }
+        std::thread::sleep((end - now).min(STEP));
+    }
+}
+
+/// Waits until `ready()` (e.g. the daemon subscribed: nothing published before would
+/// reach it, the services keep no history); false if `stop` was set.
+pub fn wait_until(stop: &AtomicBool, mut ready: impl FnMut() -> bool) -> bool {
+    while !ready() {
+        if !sleep_unless_stopped(STEP, stop) {
+            return false;
+        }
+    }
+    true
+}
+
+/// Holds a replay to `speed` times real time on the data clock.
+///
+/// A replay held up for longer than [`SpeedClock::MAX_LAG`] (by the pacer, or a
+/// scheduler stall) does not catch up in a burst, which would overflow the pose
+/// subscribers: the schedule restarts from the late message.
+#[derive(Debug)]
+pub struct SpeedClock {
+    speed: f64,
+    start: Option<(Instant, i64)>,
+    /// Times the schedule restarted after a hold-up.
+    pub restarts: u64,
+}
+
+impl SpeedClock {
+    /// `speed`: 1 real time, 20 twenty times faster, 0 no hold. Must be finite, >= 0.
+    pub fn new(speed: f64) -> Self {
+        SpeedClock {
+            speed: if speed.is_finite() {
+                speed.max(0.0)
+            } else {
+                0.0
+            },
+            start: None,
+            restarts: 0,
+        }
+    }
+
+    /// The most a replay may run behind its schedule before the schedule restarts.
+    pub const MAX_LAG: Duration = Duration::from_millis(100);
+
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+
+    /// How long from now until the message stamped `t_ns` is due (the first is due at once).
+    pub fn due_in(&mut self, t_ns: i64) -> Duration {
+        if self.speed <= 0.0 {
+            return Duration::ZERO;
+        }
+        let (wall0, t0) = *self.start.get_or_insert((Instant::now(), t_ns));
+        let secs = (t_ns.saturating_sub(t0)) as f64 * 1e-9 / self.speed;
+        let due = Duration::from_secs_f64(secs.clamp(0.0, 1e9));
+        let elapsed = wall0.elapsed();
+        if elapsed > due + Self::MAX_LAG {
+            self.restarts += 1;
+            self.start = Some((Instant::now(), t_ns));
+            return Duration::ZERO;
+        }
+        due.saturating_sub(elapsed)
+    }
+
+    /// Sleeps until `t_ns` is due; false if `stop` was set.
+    pub fn hold(&mut self, t_ns: i64, stop: &AtomicBool) -> bool {
+        let d = self.due_in(t_ns);
+        d.is_zero() || sleep_unless_stopped(d, stop)
+    }
+}
+
+/// Back-pressure from the daemon's poses; see the crate docs.
+pub struct PosePacer {
+    poses: TopicSubscriber<PoseV1>,
+    last: Option<PoseV1>,
+    timeout: Duration,
+    /// Hold only while a daemon publishes poses (a speed above 0 paces by itself).
+    only_with_daemon: bool,
+    paced: bool,
+}
+
+impl PosePacer {
+    /// Subscribes to the poses. `timeout`: without a new pose for this long the replay
+    /// stops waiting for the daemon (logged) and goes on unpaced. `speed`: the replay's.
+    pub fn new(bus: &Bus, timeout: Duration, speed: f64) -> Result<Self, PortOpenError> {
+        Ok(PosePacer {
+            poses: bus.subscriber(FUSION_POSE)?,
+            last: None,
+            timeout,
+            only_with_daemon: speed > 0.0,
+            paced: true,
+        })
+    }
+
+    /// The newest pose seen.
+    pub fn last(&self) -> Option<&PoseV1> {
+        self.last.as_ref()
+    }
+
+    /// Whether the pacer still holds (false after a timeout).
+    pub fn is_paced(&self) -> bool {
+        self.paced
+    }
+
+    fn take_poses(&mut self) -> Result<bool, SubscribeReceiveError> {
+        let mut any = false;
+        while let Some(p) = self.poses.receive()? {
+            self.last = Some(p);
+            any = true;
+        }
+        Ok(any)
+    }
+
+    /// Waits until `ok(last pose)`. Returns false if `stop` was set.
+    pub fn until(
+        &mut self,
+        stop: &AtomicBool,
+        mut ok: impl FnMut(&PoseV1) -> bool,
+    ) -> Result<bool, SubscribeReceiveError> {
+        let mut since = Instant::now();
+        loop {
+            if self.take_poses()? {
+                since = Instant::now();
+            }
+            if !self.paced || self.last.as_ref().is_some_and(&mut ok) {
+                return Ok(true);
+            }
+            if self.only_with_daemon && self.poses.publisher_count() == 0 {
+                return Ok(true);
+            }
+            if since.elapsed() > self.timeout {
+                warn!(
+                    "no pose from gpsdrd for {:.1} s: the replay is no longer paced by it",
+                    self.timeout.as_secs_f64()
+                );
+                self.paced = false;
+                return Ok(true);
+            }
+            if stop.load(Ordering::Relaxed) {
+                return Ok(false);
+            }
+            let _ = self.poses.take_events();
+            // Woken by the next pose, or after a step to re-check the stop flag.
+            let _ = self.poses.listener().timed_wait(|_| {}, STEP);
+        }
+    }
+
+    /// At the end: stays until `ok(last pose)` (the daemon used everything), while a
+    /// daemon is there and answers; false if `stop` was set.
+    ///
+    /// `idle`: also leave when, after a new pose came, none follows for this long. The
+    /// GPS replay's last fix is then in the daemon's merger, held back until a later
+    /// CAN message can be fed, which in exact order waits for the GPS: its departure
+    /// ends the wait (else the daemon's stall breaker would, seconds later).
+    pub fn drain(
+        &mut self,
+        stop: &AtomicBool,
+        idle: Option<Duration>,
+        ok: impl Fn(&PoseV1) -> bool,
+    ) -> Result<bool, SubscribeReceiveError> {
+        self.take_poses()?;
+        if self.poses.publisher_count() == 0 && self.last.is_none() {
+            return Ok(true);
+        }
+        let was = self.only_with_daemon;
+        self.only_with_daemon = true;
+        let r = match idle {
+            None => self.until(stop, ok),
+            Some(idle) => {
+                let mut last_new: Option<Instant> = None;
+                let mut seen = self.last.map(|p| p.header.seq);
+                self.until(stop, |p| {
+                    if seen != Some(p.header.seq) {
+                        seen = Some(p.header.seq);
+                        last_new = Some(Instant::now());
+                    }
+                    ok(p) || last_new.is_some_and(|t| t.elapsed() >= idle)
+                })
+            }
+        };
+        self.only_with_daemon = was;
+        if let Some(p) = &self.last {
+            info!(
+                pose_t_receive_ns = p.header.t_receive_ns,
+                gyro_seq = p.gyro_seq,
+                "replay: the daemon's last pose"
+            );
+        }
+        r
+    }
+}

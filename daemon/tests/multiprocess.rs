@@ -1,9 +1,9 @@
-//! Separate OS processes over iceoryx2, each test on its own bus (prefix and root):
-//! `gpsdr-drive-pub --sensor gps`, `gpsdr-drive-pub --sensor can`, `gpsdrd` and
-//! `gpsdr sub fusion/pose`, on the real RAV4 minute.
+//! Separate OS processes over iceoryx2, each test on its own bus (prefix and root): the
+//! real sensor processes replaying the RAV4 minute's logs (`gpsdr-gps --replay
+//! gps.tnmea`, `gpsdr-can --replay can.log`), `gpsdrd` and `gpsdr sub fusion/pose`.
 //!
-//! - the poses `gpsdr sub` prints are those of `gpsdr replay`, bit for bit (every field
-//!   the core makes);
+//! - the poses `gpsdr sub` prints are those of `gpsdr replay` on the drive folder, bit
+//!   for bit (every field the core makes);
 //! - the GPS publisher SIGKILLed half way: the pose stream goes on, one pose per gyro
 //!   sample, and says the GPS is silent and the mode is dead reckoning.
 
@@ -134,17 +134,12 @@ struct Pipeline {
     can: Child,
 }
 
-/// Which processes publish the drive.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Publishers {
-    /// The test stand-in `gpsdr-drive-pub`, one per sensor.
-    DrivePub,
-    /// The real sensor processes: `gpsdr-gps --replay gps.tnmea`, `gpsdr-can --replay can.log`.
-    Sensors,
-}
-
-fn start(bus: &TestBus, n: usize, lsb: f64, can_speed: &str, who: Publishers) -> Pipeline {
+fn start(bus: &TestBus, n: usize, lsb: f64, can_speed: &str) -> Pipeline {
     let drive = common::rav4();
+    let (gps_exe, can_exe) = (
+        workspace_exe("gpsdr-gps", "gpsdr-gps"),
+        workspace_exe("gpsdr-can", "gpsdr-can"),
+    );
     let cfg = bus.dir.join("gpsdrd.toml");
     std::fs::write(
         &cfg,
@@ -184,57 +179,33 @@ fn start(bus: &TestBus, n: usize, lsb: f64, can_speed: &str, who: Publishers) ->
         .stderr(Stdio::inherit())
         .spawn()
         .unwrap();
-    let (gps, can) = match who {
-        Publishers::DrivePub => {
-            let publisher = Path::new(env!("CARGO_BIN_EXE_gpsdr-drive-pub"));
-            let mut gps = bus
-                .cmd(publisher)
-                .args(["--sensor", "gps"])
-                .arg(&drive)
-                .stdout(Stdio::piped())
-                .spawn()
-                .unwrap();
-            // The first fixes are in the daemon's queue before any CAN sample is published.
-            first_line_containing(&mut BufReader::new(gps.stdout.take().unwrap()), "ready");
-            let can = bus
-                .cmd(publisher)
-                .args(["--sensor", "can", "--speed", can_speed])
-                .arg(&drive)
-                .spawn()
-                .unwrap();
-            (gps, can)
-        }
-        Publishers::Sensors => {
-            // The drive's mapping; every other key at its default (the GPS latency is
-            // the drive folders' 0.2 s).
-            let can_cfg = bus.dir.join("gpsdr-can.toml");
-            std::fs::write(
-                &can_cfg,
-                format!("[can]\nmapping = {:?}\n", drive.join("mapping.toml")),
-            )
-            .unwrap();
-            // Started together, CAN first: start order does not matter (the daemon
-            // waits for both sources in exact order). GPS at speed 0 keeps its fixes
-            // ahead of the poses; the CAN replay's speed sets the pace.
-            let can = bus
-                .cmd(&workspace_exe("gpsdr-can", "gpsdr-can"))
-                .arg("--config")
-                .arg(&can_cfg)
-                .arg("--replay")
-                .arg(drive.join("can.log"))
-                .args(["--speed", can_speed])
-                .spawn()
-                .unwrap();
-            let gps = bus
-                .cmd(&workspace_exe("gpsdr-gps", "gpsdr-gps"))
-                .arg("--replay")
-                .arg(drive.join("gps.tnmea"))
-                .args(["--speed", "0"])
-                .spawn()
-                .unwrap();
-            (gps, can)
-        }
-    };
+    // The drive's mapping; every other key at its default (gpsdr-gps's latency is the
+    // drive folders' 0.2 s).
+    let can_cfg = bus.dir.join("gpsdr-can.toml");
+    std::fs::write(
+        &can_cfg,
+        format!("[can]\nmapping = {:?}\n", drive.join("mapping.toml")),
+    )
+    .unwrap();
+    // Started together, CAN first: start order does not matter (in exact order the
+    // daemon waits for both). GPS at speed 0 keeps its fixes ahead of the poses; the
+    // CAN replay's speed sets the pace.
+    let can = bus
+        .cmd(&can_exe)
+        .arg("--config")
+        .arg(&can_cfg)
+        .arg("--replay")
+        .arg(drive.join("can.log"))
+        .args(["--speed", can_speed])
+        .spawn()
+        .unwrap();
+    let gps = bus
+        .cmd(&gps_exe)
+        .arg("--replay")
+        .arg(drive.join("gps.tnmea"))
+        .args(["--speed", "0"])
+        .spawn()
+        .unwrap();
     Pipeline {
         sub,
         sub_out,
@@ -271,13 +242,13 @@ fn separate_processes_give_the_poses_of_gpsdr_replay_bit_for_bit() {
     // Four times faster passes alone (17 s) but under a parallel suite the subscriber
     // fell behind and the pose service's 64-sample buffer overflowed (the publisher
     // never blocks a consumer: the fusion must not wait for a slow display).
-    let mut p = start(&bus, expected.len(), lsb, "1", Publishers::DrivePub);
+    let mut p = start(&bus, expected.len(), lsb, "1");
     let got: Vec<PoseV1> = (&mut p.sub_out)
         .lines()
         .map(|l| pose_from_json(&l.unwrap()))
         .collect();
-    stop(p);
     assert_eq!(got.len(), expected.len(), "one pose per gyro sample");
+    stop(p);
     for (i, g) in got.iter().enumerate() {
         assert_eq!(g.header.seq, i as u64, "no pose lost");
     }
@@ -288,32 +259,12 @@ fn separate_processes_give_the_poses_of_gpsdr_replay_bit_for_bit() {
 }
 
 #[test]
-fn the_real_sensor_replays_give_the_poses_of_gpsdr_replay_bit_for_bit() {
-    let (replay, lsb) = common::replay_poses(&common::rav4());
-    let expected: Vec<PoseV1> = replay.iter().map(common::as_message).collect();
-    let bus = TestBus::new("sensors");
-    // At the drive's pace, as above (the pose subscriber must keep up).
-    let mut p = start(&bus, expected.len(), lsb, "1", Publishers::Sensors);
-    let got: Vec<PoseV1> = (&mut p.sub_out)
-        .lines()
-        .map(|l| pose_from_json(&l.unwrap()))
-        .collect();
-    assert_eq!(got.len(), expected.len(), "one pose per gyro sample");
-    stop(p);
-    for (i, g) in got.iter().enumerate() {
-        assert_eq!(g.header.seq, i as u64, "no pose lost");
-    }
-    let (n, first) = common::compare(&expected, &got);
-    assert_eq!(n, 0, "{n} of {} poses differ; first: {first:?}", got.len());
-}
-
-#[test]
 #[ignore = "passes alone at the drive's pace (60 s), failed (timeout) once when run beside the equivalence test in the full suite; not yet traced. Run: cargo nextest run -p gpsdr-daemon --run-ignored only"]
 fn a_killed_gps_publisher_leaves_the_poses_going_in_dead_reckoning() {
     let (replay, lsb) = common::replay_poses(&common::rav4());
     let bus = TestBus::new("gpskill");
     // At the drive's pace, as above.
-    let mut p = start(&bus, replay.len(), lsb, "1", Publishers::DrivePub);
+    let mut p = start(&bus, replay.len(), lsb, "1");
     let mut got = Vec::new();
     let mut killed_at = None;
     let mut line = String::new();

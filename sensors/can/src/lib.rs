@@ -7,6 +7,16 @@
 //! [`receive_time`] moves them onto `CLOCK_MONOTONIC` by their age at read time, and a
 //! stamp that is across a clock step is replaced by the read time (and counted).
 //! An interface that goes away is reopened with back-off.
+//!
+//! - Mapped frames are checked by `gpsdr-decode`'s `CanMonitor` ([`Decoder`]): stale
+//!   (repeated alive counter) and bad-checksum frames are counted and not used.
+//! - Wheel and gyro samples are numbered with one [`SeqCounter`] over both services (the
+//!   daemon's merger orders each process by it).
+//! - `--record FILE` ([`record`]): the frames read, in candump `-l` format, kernel stamps
+//!   on `CLOCK_REALTIME`.
+//! - `--replay FILE --speed X` ([`replay`]): a candump log published instead of the
+//!   interface, through the same decoder, with the logged stamps as receive times (as
+//!   `gpsdr replay`), paced by `gpsdr-pace`.
 
 pub mod config;
 pub mod record;

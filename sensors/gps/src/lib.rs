@@ -5,6 +5,18 @@
 //! epochs ([`gpsdr_decode::gps_epoch`]), and each epoch is published as a
 //! [`GpsFixV1`] ([`fix_message`]). A device that vanishes is reopened with back-off
 //! ([`run`]); nothing a receiver sends can stop the loop.
+//!
+//! - Fixes are numbered with one [`SeqCounter`] over the process's services (the
+//!   daemon's merger orders each process by it).
+//! - `--record FILE` ([`record`]): every line read, as timestamped NMEA on
+//!   `CLOCK_REALTIME` (`# clock=realtime`), the clock `candump -l` uses.
+//! - `--replay FILE --speed X` ([`replay`]): a timestamped or plain NMEA log published
+//!   instead of the device, with the times `gpsdr replay` gives its fixes, paced by
+//!   `gpsdr-pace` (speed; back-pressure from the daemon's poses).
+//!
+//! Time of validity, live: `t_valid = t_receive - [fix] latency_ms`, the first byte's
+//! monotonic read time minus the receiver's output latency (default 0.2 s, the drive
+//! folders' default: the u-blox M8 on the comma2k19 RAV4 minute).
 
 pub mod config;
 pub mod record;

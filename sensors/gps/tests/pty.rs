@@ -3,185 +3,20 @@
 //! The NMEA is written here and each fix is checked field by field against the values
 //! the sentences carry, computed here by hand.
 
-use std::io::{BufRead, BufReader, Write};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc::{Receiver, channel};
+mod common;
+
+use std::io::Write;
+use std::path::Path;
 use std::time::{Duration, Instant};
 
+use common::{Env, epoch, field, link, num, pty_pair, receive};
 use gpsdr_decode::nmea_line::with_checksum;
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gps_fix::gps_fix_valid as v;
-use gpsdr_ipc_types::iceoryx2::node::NodeView;
-use gpsdr_ipc_types::iceoryx2::prelude::*;
 use gpsdr_ipc_types::services::GPS_FIX;
-use gpsdr_ipc_types::{Bus, BusConfig, GpsFixV1, TopicSubscriber};
+use gpsdr_ipc_types::{Bus, GpsFixV1};
 use serialport::{SerialPort, TTYPort};
 
-const GPS: &str = env!("CARGO_BIN_EXE_gpsdr-gps");
-const WAIT: Duration = Duration::from_secs(20);
-
-struct Env {
-    prefix: String,
-    root: String,
-    dir: PathBuf,
-}
-
-impl Env {
-    fn new(test: &str) -> Env {
-        let id = std::process::id();
-        let dir = std::env::temp_dir().join(format!("gpsdr-gpstest-{id}-{test}"));
-        std::fs::create_dir_all(&dir).unwrap();
-        Env {
-            prefix: format!("gpsdrg{id}{test}_"),
-            root: format!("/tmp/gpsdr-gpstest-iox-{id}-{test}/"),
-            dir,
-        }
-    }
-
-    fn bus_config(&self) -> BusConfig {
-        BusConfig {
-            prefix: Some(self.prefix.clone()),
-            root: Some(self.root.clone()),
-        }
-    }
-
-    fn iceoryx2_config(&self) -> Config {
-        let mut cfg = Config::default();
-        cfg.global.prefix = FileName::new(self.prefix.as_bytes()).unwrap();
-        cfg.global.set_root_path(
-            &gpsdr_ipc_types::iceoryx2::prelude::Path::new(self.root.as_bytes()).unwrap(),
-        );
-        cfg
-    }
-
-    /// Alive and dead iceoryx2 nodes on this test's bus, by name.
-    fn nodes(&self) -> (Vec<String>, usize) {
-        let mut alive = Vec::new();
-        let mut dead = 0;
-        Node::<ipc::Service>::list(&self.iceoryx2_config(), |s| {
-            match s {
-                NodeState::Alive(a) => alive.push(
-                    a.details()
-                        .as_ref()
-                        .map(|d| d.name().to_string())
-                        .unwrap_or_default(),
-                ),
-                NodeState::Dead(_) => dead += 1,
-                _ => {}
-            }
-            CallbackProgression::Continue
-        })
-        .unwrap();
-        (alive, dead)
-    }
-
-    fn start(&self, device: &Path) -> Daemon {
-        let cfg = self.dir.join("gps.toml");
-        std::fs::write(
-            &cfg,
-            format!(
-                "[serial]\ndevice = {:?}\nbaud = 4800\nread_timeout_ms = 20\nreopen_backoff_min_ms = 50\nreopen_backoff_max_ms = 200\n",
-                device.display().to_string()
-            ),
-        )
-        .unwrap();
-        let mut child = Command::new(GPS)
-            .args(["--config", cfg.to_str().unwrap()])
-            .env("GPSDR_IOX2_PREFIX", &self.prefix)
-            .env("GPSDR_IOX2_ROOT", &self.root)
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let (tx, rx) = channel();
-        let err = BufReader::new(child.stderr.take().unwrap());
-        std::thread::spawn(move || {
-            for l in err.lines().map_while(Result::ok) {
-                eprintln!("[gpsdr-gps] {l}");
-                if tx.send(l).is_err() {
-                    break;
-                }
-            }
-        });
-        Daemon { child, log: rx }
-    }
-}
-
-impl Drop for Env {
-    fn drop(&mut self) {
-        std::fs::remove_dir_all(&self.root).ok();
-        std::fs::remove_dir_all(&self.dir).ok();
-        for e in std::fs::read_dir("/dev/shm")
-            .into_iter()
-            .flatten()
-            .flatten()
-        {
-            if e.file_name().to_string_lossy().starts_with(&self.prefix) {
-                std::fs::remove_file(e.path()).ok();
-            }
-        }
-    }
-}
-
-struct Daemon {
-    child: Child,
-    log: Receiver<String>,
-}
-
-impl Daemon {
-    /// The first log line containing `what`, waiting for it.
-    fn wait_log(&self, what: &str) -> String {
-        let end = Instant::now() + WAIT;
-        loop {
-            let left = end.saturating_duration_since(Instant::now());
-            match self.log.recv_timeout(left) {
-                Ok(l) if l.contains(what) => return l,
-                Ok(_) => {}
-                Err(e) => panic!("no log line with {what:?} ({e})"),
-            }
-        }
-    }
-
-    /// SIGTERM, a clean exit, and its exit summary.
-    fn stop(mut self) -> String {
-        // SAFETY: kill(2) on our own child's pid.
-        assert_eq!(
-            unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) },
-            0
-        );
-        let exit = self.wait_log("exit: ");
-        let st = self.child.wait().unwrap();
-        assert!(st.success(), "gpsdr-gps exited with {st}");
-        exit
-    }
-}
-
-/// `key=value` from a summary line.
-fn field(line: &str, key: &str) -> String {
-    line.split_whitespace()
-        .find_map(|w| w.strip_prefix(&format!("{key}=")))
-        .unwrap_or_else(|| panic!("no {key} in {line}"))
-        .to_owned()
-}
-
-fn num(line: &str, key: &str) -> u64 {
-    field(line, key).parse().unwrap()
-}
-
-/// Epoch `k`: 12:35:(10+k) UTC on 1994-03-23 at 48°(7.038+k/1000)' N, 11°31.5' E.
-fn epoch(k: u32) -> String {
-    let mins = format!("{:.3}", 7.038 + f64::from(k) / 1000.0);
-    let gga = with_checksum(&format!(
-        "GPGGA,1235{:02}.00,480{mins},N,01131.500,E,1,{:02},0.9,545.4,M,46.9,M,,",
-        10 + k,
-        5 + k
-    ));
-    let rmc = with_checksum(&format!(
-        "GPRMC,1235{:02}.00,A,480{mins},N,01131.500,E,022.4,084.4,230394,003.1,W",
-        10 + k
-    ));
-    format!("{gga}\r\n{rmc}\r\n")
-}
 
 fn check_fix(f: &GpsFixV1, k: u32, seq: u64, window: (i64, i64)) {
     let kf = f64::from(k);
@@ -213,18 +48,6 @@ fn check_fix(f: &GpsFixV1, k: u32, seq: u64, window: (i64, i64)) {
     assert_eq!(f.fix_quality, 1);
 }
 
-fn receive(sub: &TopicSubscriber<GpsFixV1>, n: usize) -> Vec<GpsFixV1> {
-    let end = Instant::now() + WAIT;
-    let mut got = Vec::new();
-    while got.len() < n {
-        assert!(Instant::now() < end, "{} of {n} fixes arrived", got.len());
-        match sub.receive().unwrap() {
-            Some(f) => got.push(f),
-            None => std::thread::sleep(Duration::from_millis(5)),
-        }
-    }
-    got
-}
 
 /// Writes the epochs, 60 ms apart; returns the monotonic window of each write.
 fn write_epochs(master: &mut TTYPort, ks: std::ops::Range<u32>) -> Vec<(i64, i64)> {
@@ -239,27 +62,7 @@ fn write_epochs(master: &mut TTYPort, ks: std::ops::Range<u32>) -> Vec<(i64, i64
     w
 }
 
-/// A pty pair whose fds a child does not inherit (serialport opens them without
-/// O_CLOEXEC; a daemon holding the master itself would never see the hang-up).
-fn pty_pair() -> (TTYPort, TTYPort) {
-    use std::os::fd::AsRawFd;
-    let (m, s) = TTYPort::pair().unwrap();
-    for fd in [m.as_raw_fd(), s.as_raw_fd()] {
-        // SAFETY: fcntl on fds we own.
-        assert_eq!(
-            unsafe { libc::fcntl(fd, libc::F_SETFD, libc::FD_CLOEXEC) },
-            0
-        );
-    }
-    (m, s)
-}
 
-fn link(target: &Path, link: &Path) {
-    let tmp = link.with_extension("new");
-    std::fs::remove_file(&tmp).ok();
-    std::os::unix::fs::symlink(target, &tmp).unwrap();
-    std::fs::rename(&tmp, link).unwrap();
-}
 
 #[test]
 fn fixes_arrive_field_by_field_and_garbage_is_counted_not_fatal() {

@@ -215,9 +215,15 @@ fn vcan_gpsdr_can_publishes_the_rav4_samples_and_survives_a_burst() {
 
     fn check_header<M: Message>(what: &str, msgs: &[M], t0: i64, t1: i64) {
         let mut last = t0;
+        let mut last_seq = None;
         for (k, m) in msgs.iter().enumerate() {
             let h = m.header();
-            assert_eq!(h.seq, k as u64, "{what} {k}: seq");
+            assert!(
+                last_seq < Some(h.seq),
+                "{what} {k}: seq {} not increasing",
+                h.seq
+            );
+            last_seq = Some(h.seq);
             assert_eq!(h.source, 2, "{what} {k}: CAN_READER");
             assert_eq!(h.t_valid_ns, h.t_receive_ns, "{what} {k}: latency 0");
             assert!(
@@ -234,6 +240,20 @@ fn vcan_gpsdr_can_publishes_the_rav4_samples_and_survives_a_burst() {
     }
     check_header("gyro", &gyro, t0, t1);
     check_header("wheel", &wheel, t0, t1);
+    // One sequence over both services, from 0, in receive order.
+    let mut all: Vec<(u64, i64)> = gyro
+        .iter()
+        .map(|m| (m.header.seq, m.header.t_receive_ns))
+        .chain(wheel.iter().map(|m| (m.header.seq, m.header.t_receive_ns)))
+        .collect();
+    all.sort_unstable();
+    for (k, (seq, _)) in all.iter().enumerate() {
+        assert_eq!(*seq, k as u64, "one sequence over gyro and wheel");
+    }
+    assert!(
+        all.windows(2).all(|w| w[0].1 <= w[1].1),
+        "numbered in receive order"
+    );
     for (k, (g, row)) in gyro.iter().zip(&yaw_rows).enumerate() {
         assert_eq!(g.valid_mask, gyro_valid::YAW_RATE);
         assert_eq!(

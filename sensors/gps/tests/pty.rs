@@ -17,7 +17,6 @@ use gpsdr_ipc_types::services::GPS_FIX;
 use gpsdr_ipc_types::{Bus, GpsFixV1};
 use serialport::{SerialPort, TTYPort};
 
-
 fn check_fix(f: &GpsFixV1, k: u32, seq: u64, window: (i64, i64)) {
     let kf = f64::from(k);
     assert_eq!(f.header.seq, seq, "seq of epoch {k}");
@@ -48,7 +47,6 @@ fn check_fix(f: &GpsFixV1, k: u32, seq: u64, window: (i64, i64)) {
     assert_eq!(f.fix_quality, 1);
 }
 
-
 /// Writes the epochs, 60 ms apart; returns the monotonic window of each write.
 fn write_epochs(master: &mut TTYPort, ks: std::ops::Range<u32>) -> Vec<(i64, i64)> {
     let mut w = Vec::new();
@@ -61,8 +59,6 @@ fn write_epochs(master: &mut TTYPort, ks: std::ops::Range<u32>) -> Vec<(i64, i64
     }
     w
 }
-
-
 
 #[test]
 fn fixes_arrive_field_by_field_and_garbage_is_counted_not_fatal() {

@@ -185,7 +185,6 @@ pub fn num(line: &str, key: &str) -> u64 {
     field(line, key).parse().unwrap()
 }
 
-
 pub fn receive(sub: &TopicSubscriber<GpsFixV1>, n: usize) -> Vec<GpsFixV1> {
     let end = Instant::now() + WAIT;
     let mut got = Vec::new();

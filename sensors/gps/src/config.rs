@@ -23,11 +23,44 @@ pub struct RawConfig {
 #[serde(deny_unknown_fields)]
 pub struct RawSerial {
     pub device: Option<PathBuf>,
-    pub baud: Option<u32>,
+    pub baud: Option<RawBaud>,
+    pub baud_probe_ms: Option<u64>,
     pub read_timeout_ms: Option<u64>,
     pub reopen_backoff_min_ms: Option<u64>,
     pub reopen_backoff_max_ms: Option<u64>,
 }
+
+/// `baud = 9600` or `baud = "auto"`.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum RawBaud {
+    Rate(u32),
+    Word(String),
+}
+
+/// The serial line's rate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Baud {
+    Fixed(u32),
+    /// Tried in turn ([`AUTO_BAUDS`]), each for `baud_probe`, until checksummed NMEA
+    /// lines come: the first rate that gives [`PROBE_VALID_LINES`] of them is kept.
+    Auto,
+}
+
+impl core::fmt::Display for Baud {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Baud::Fixed(b) => write!(f, "{b}"),
+            Baud::Auto => f.write_str("\"auto\""),
+        }
+    }
+}
+
+/// The rates `baud = "auto"` tries, in this order (the common GPS receiver rates).
+pub const AUTO_BAUDS: [u32; 4] = [4800, 9600, 38400, 115200];
+
+/// Checksummed lines a probed rate must give to be kept.
+pub const PROBE_VALID_LINES: u32 = 2;
 
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -54,7 +87,9 @@ pub struct RawStatus {
 pub struct Config {
     /// The receiver's device: best a stable udev symlink (`/dev/gps0`), followed on every open.
     pub device: PathBuf,
-    pub baud: u32,
+    pub baud: Baud,
+    /// With `baud = "auto"`: how long each rate is listened to.
+    pub baud_probe: Duration,
     /// One read waits at most this long; it also bounds the reaction to SIGTERM.
     pub read_timeout: Duration,
     /// First wait before reopening a vanished device; doubled on each failure...
@@ -92,7 +127,15 @@ impl Config {
                 .serial
                 .device
                 .unwrap_or_else(|| PathBuf::from("/dev/gps0")),
-            baud: raw.serial.baud.unwrap_or(9600),
+            baud: match raw.serial.baud {
+                None => Baud::Fixed(9600),
+                Some(RawBaud::Rate(b)) => Baud::Fixed(b),
+                Some(RawBaud::Word(w)) if w == "auto" => Baud::Auto,
+                Some(RawBaud::Word(w)) => {
+                    anyhow::bail!("serial.baud = {w:?}: a rate (one of {BAUDS:?}) or \"auto\"")
+                }
+            },
+            baud_probe: ms(raw.serial.baud_probe_ms.unwrap_or(1500)),
             read_timeout: ms(raw.serial.read_timeout_ms.unwrap_or(100)),
             reopen_backoff_min: ms(raw.serial.reopen_backoff_min_ms.unwrap_or(250)),
             reopen_backoff_max: ms(raw.serial.reopen_backoff_max_ms.unwrap_or(5000)),
@@ -102,10 +145,15 @@ impl Config {
             source_instance: raw.fix.source_instance.unwrap_or(0),
             status_interval: Duration::from_secs(raw.status.interval_s.unwrap_or(10)),
         };
+        if let Baud::Fixed(b) = c.baud {
+            anyhow::ensure!(
+                BAUDS.contains(&b),
+                "serial.baud = {b} is not one of {BAUDS:?} (or \"auto\")"
+            );
+        }
         anyhow::ensure!(
-            BAUDS.contains(&c.baud),
-            "serial.baud = {} is not one of {BAUDS:?}",
-            c.baud
+            (200..=10_000).contains(&c.baud_probe.as_millis()),
+            "serial.baud_probe_ms must be 200..=10000"
         );
         anyhow::ensure!(
             (10..=1000).contains(&c.read_timeout.as_millis()),
@@ -139,8 +187,11 @@ impl Config {
              [serial]\n\
              # The receiver; best a stable udev symlink, followed again on every reopen.\n\
              device = {device:?}\n\
-             # One of {bauds:?}.\n\
+             # One of {bauds:?},\n\
+             # or \"auto\": {auto:?} are tried in turn, each for baud_probe_ms,\n\
+             # until {probe_lines} checksummed NMEA lines come (a wrong rate's garbage is counted).\n\
              baud = {baud}\n\
+             baud_probe_ms = {probe}\n\
              # A read waits at most this long (10..=1000): also the reaction time to SIGTERM.\n\
              read_timeout_ms = {rt}\n\
              # A vanished device is reopened after this wait, doubled per failure up to the max.\n\
@@ -167,6 +218,9 @@ impl Config {
             device = self.device.display().to_string(),
             bauds = BAUDS,
             baud = self.baud,
+            auto = AUTO_BAUDS,
+            probe_lines = PROBE_VALID_LINES,
+            probe = self.baud_probe.as_millis(),
             rt = self.read_timeout.as_millis(),
             bmin = self.reopen_backoff_min.as_millis(),
             bmax = self.reopen_backoff_max.as_millis(),
@@ -207,7 +261,13 @@ mod tests {
             "[serial]\ndevice = \"/dev/ttyUSB3\"\nbaud = 4800\nread_timeout_ms = 50\n[fix]\nlatency_ms = 80\n",
         )
         .unwrap();
-        assert_eq!(c.baud, 4800);
+        assert_eq!(c.baud, Baud::Fixed(4800));
+        let auto = Config::from_toml("[serial]\nbaud = \"auto\"\nbaud_probe_ms = 800\n").unwrap();
+        assert_eq!(
+            (auto.baud, auto.baud_probe),
+            (Baud::Auto, Duration::from_millis(800))
+        );
+        assert_eq!(Config::from_toml(&auto.to_toml()).unwrap(), auto);
         assert_eq!(c.latency, Duration::from_millis(80));
         assert_eq!(Config::from_toml(&c.to_toml()).unwrap(), c);
     }
@@ -216,6 +276,8 @@ mod tests {
     fn bad_values_and_unknown_keys_are_refused() {
         for bad in [
             "[serial]\nbaud = 4801\n",
+            "[serial]\nbaud = \"fast\"\n",
+            "[serial]\nbaud = \"auto\"\nbaud_probe_ms = 10\n",
             "[serial]\nread_timeout_ms = 0\n",
             "[serial]\nreopen_backoff_min_ms = 9000\n",
             "[serial]\nspeed = 4800\n",

@@ -18,6 +18,7 @@
 //! monotonic read time minus the receiver's output latency (default 0.2 s, the drive
 //! folders' default: the u-blox M8 on the comma2k19 RAV4 minute).
 
+pub mod baud_probe;
 pub mod config;
 pub mod record;
 pub mod replay;
@@ -38,9 +39,11 @@ use gpsdr_ipc_types::gps_fix::gps_fix_valid as v;
 use gpsdr_ipc_types::header::source;
 use gpsdr_ipc_types::services::GPS_FIX;
 use gpsdr_ipc_types::{Bus, GpsFixV1, HeaderV1, TopicPublisher};
-use tracing::{info, warn};
+use tracing::{debug, info, warn};
 
+use baud_probe::{BaudProbe, ProbeCounts};
 pub use config::Config;
+use config::{AUTO_BAUDS, Baud};
 use record::NmeaRecorder;
 
 /// Longest line kept; a longer run of bytes without `\n` is cut here and rejected as too long.
@@ -139,6 +142,10 @@ pub struct Stats {
     pub opens: u64,
     pub open_failures: u64,
     pub partial_lines_dropped: u64,
+    /// The line's rate: configured, or found by probing (`baud = "auto"`).
+    pub baud: Option<u32>,
+    /// What probing the rate counted (the wrong rates' garbage).
+    pub probe: ProbeCounts,
     /// Lines that could not be written to the `--record` file.
     pub record_errors: u64,
     /// Total time the device was gone, over all outages.
@@ -153,7 +160,8 @@ fn counts_line(c: &NmeaCounts, s: &Stats) -> String {
         "fixes={} lines={} used={} skipped={} rejected={} bad_checksum={} non_ascii={} \
          too_long={} not_a_sentence={} truncated={} malformed={} late={} comments={} bytes={} \
          partial_lines_dropped={} read_errors={} publish_errors={} record_errors={} opens={} \
-         open_failures={} gone_total_s={:.3} last_outage_s={}",
+         open_failures={} gone_total_s={:.3} last_outage_s={} baud={} probe_bytes={} \
+         probe_valid_lines={} probe_rejected_lines={} baud_switches={}",
         s.fixes_published,
         c.lines,
         c.used,
@@ -178,19 +186,26 @@ fn counts_line(c: &NmeaCounts, s: &Stats) -> String {
         s.last_outage
             .map(|d| format!("{:.3}", d.as_secs_f64()))
             .unwrap_or_else(|| "none".into()),
+        s.baud
+            .map(|b| b.to_string())
+            .unwrap_or_else(|| "none".into()),
+        s.probe.bytes,
+        s.probe.valid_lines,
+        s.probe.rejected_lines,
+        s.probe.switches,
     )
 }
 
-fn open_port(cfg: &Config) -> serialport::Result<Box<dyn serialport::SerialPort>> {
+fn open_port(cfg: &Config, baud: u32) -> serialport::Result<Box<dyn serialport::SerialPort>> {
     let path = cfg.device.to_string_lossy();
     // The timeout is never 0: serialport's default of 0 makes every read return at once.
-    serialport::new(path, cfg.baud)
-        .timeout(cfg.read_timeout)
-        .open()
+    serialport::new(path, baud).timeout(cfg.read_timeout).open()
 }
 
 enum Device {
     Open(Box<dyn serialport::SerialPort>),
+    /// Open, the rate not known yet (`baud = "auto"`).
+    Probing(Box<dyn serialport::SerialPort>, BaudProbe),
     Gone {
         since: Instant,
         next_try: Instant,
@@ -242,10 +257,13 @@ pub fn run(
     let mut next_status = start + cfg.status_interval;
     info!(
         device = %cfg.device.display(),
-        baud = cfg.baud,
+        baud = %cfg.baud,
         service = GPS_FIX.spec.name,
         "gpsdr-gps started"
     );
+    if let Baud::Fixed(b) = cfg.baud {
+        stats.baud = Some(b);
+    }
 
     while !stop.load(Ordering::Relaxed) {
         let now = Instant::now();
@@ -253,6 +271,7 @@ pub fn run(
             next_status = now + cfg.status_interval;
             let state = match &dev {
                 Device::Open(_) => "open".to_owned(),
+                Device::Probing(_, p) => format!("open, probing {} baud", p.rate()),
                 Device::Gone { since, .. } => {
                     format!("gone for {:.1} s", now.duration_since(*since).as_secs_f64())
                 }
@@ -273,7 +292,11 @@ pub fn run(
                     std::thread::sleep((*next_try - now).min(cfg.read_timeout));
                     continue;
                 }
-                match open_port(cfg) {
+                let baud = match cfg.baud {
+                    Baud::Fixed(b) => b,
+                    Baud::Auto => BaudProbe::new(stats.baud, cfg.baud_probe, now).rate(),
+                };
+                match open_port(cfg, baud) {
                     Ok(port) => {
                         stats.opens += 1;
                         if *was_open {
@@ -289,7 +312,14 @@ pub fn run(
                         } else {
                             info!(device = %cfg.device.display(), "device opened");
                         }
-                        dev = Device::Open(port);
+                        dev = match cfg.baud {
+                            Baud::Fixed(_) => Device::Open(port),
+                            Baud::Auto => {
+                                let p = BaudProbe::new(stats.baud, cfg.baud_probe, now);
+                                info!(baud = p.rate(), "probing the baud rate");
+                                Device::Probing(port, p)
+                            }
+                        };
                     }
                     Err(e) => {
                         stats.open_failures += 1;
@@ -342,6 +372,63 @@ pub fn run(
                     dev = gone(&mut asm, &mut splitter, &mut stats, cfg, &why);
                 }
             },
+            Device::Probing(port, probe) => {
+                let locked = match port.read(&mut buf) {
+                    Ok(0) => Err("end of file".to_owned()),
+                    Ok(n) => {
+                        stats.bytes += n as u64;
+                        Ok(probe.push(&buf[..n], &mut stats.probe))
+                    }
+                    Err(e)
+                        if matches!(
+                            e.kind(),
+                            io::ErrorKind::TimedOut
+                                | io::ErrorKind::WouldBlock
+                                | io::ErrorKind::Interrupted
+                        ) =>
+                    {
+                        Ok(false)
+                    }
+                    Err(e) => {
+                        stats.read_errors += 1;
+                        Err(format!("{e} ({:?})", e.kind()))
+                    }
+                };
+                match locked {
+                    Err(why) => dev = gone(&mut asm, &mut splitter, &mut stats, cfg, &why),
+                    Ok(true) => {
+                        let b = probe.rate();
+                        stats.baud = Some(b);
+                        info!(baud = b, "baud rate found: {b} (checksummed NMEA)");
+                        let Device::Probing(port, _) =
+                            std::mem::replace(&mut dev, Device::gone_now(cfg))
+                        else {
+                            unreachable!("matched above")
+                        };
+                        dev = Device::Open(port);
+                    }
+                    Ok(false) => {
+                        if let Some(b) = probe.poll(Instant::now(), &mut stats.probe) {
+                            if probe.wrapped() {
+                                warn!(
+                                    "no checksummed NMEA at any of {AUTO_BAUDS:?} baud yet; trying again"
+                                );
+                            }
+                            let switched = port
+                                .set_baud_rate(b)
+                                .and_then(|()| port.clear(serialport::ClearBuffer::Input));
+                            match switched {
+                                Ok(()) => debug!(baud = b, "probing"),
+                                Err(e) => {
+                                    stats.read_errors += 1;
+                                    let why = format!("setting {b} baud: {e}");
+                                    dev = gone(&mut asm, &mut splitter, &mut stats, cfg, &why);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
         }
         while let Some(fix) = asm.next_fix() {
             let msg = fix_message(&fix, latency, cfg.source_instance);
@@ -386,12 +473,18 @@ fn gone(
     }
     // What arrived of the open epoch is still a fix of its time.
     asm.finish();
-    let now = Instant::now();
-    Device::Gone {
-        since: now,
-        next_try: now + cfg.reopen_backoff_min,
-        backoff: cfg.reopen_backoff_min,
-        was_open: true,
+    Device::gone_now(cfg)
+}
+
+impl Device {
+    fn gone_now(cfg: &Config) -> Device {
+        let now = Instant::now();
+        Device::Gone {
+            since: now,
+            next_try: now + cfg.reopen_backoff_min,
+            backoff: cfg.reopen_backoff_min,
+            was_open: true,
+        }
     }
 }
 

@@ -156,3 +156,66 @@ fn unplugged_receiver_is_reopened_and_the_stream_resumes() {
     assert!((outage - gone_s).abs() < 0.002, "{exit}");
     drop(slave);
 }
+
+#[test]
+fn auto_baud_finds_the_receivers_rate_and_counts_the_wrong_rates_garbage() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let env = Env::new("baud");
+    let (master, slave) = pty_pair();
+    let dev = env.dir.join("gps0");
+    link(Path::new(slave.name().as_deref().unwrap()), &dev);
+    let bus = Bus::open("gps-test-sub", &env.bus_config()).unwrap();
+    let sub = bus.subscriber(GPS_FIX).unwrap();
+    let d = env.start_with(&dev, "baud = \"auto\"\nbaud_probe_ms = 600\n", &[]);
+    d.wait_log("probing the baud rate");
+    // The receiver talks at 38400 baud. A pty has no line rate, but the master sees
+    // the rate the reader set on the slave: at any other, what the reader would get is
+    // garbage (noise bytes, and no line survives with its checksum).
+    let done = Arc::new(AtomicBool::new(false));
+    let writer = {
+        let done = done.clone();
+        let mut master = master;
+        std::thread::spawn(move || {
+            let mut k = 0;
+            let mut noise: u32 = 0x1234_5678;
+            while !done.load(Ordering::Relaxed) {
+                if master.baud_rate().unwrap() == 38400 {
+                    master.write_all(epoch(k % 40).as_bytes()).unwrap();
+                    k += 1;
+                } else {
+                    let garbage: Vec<u8> = (0..40)
+                        .map(|_| {
+                            noise = noise.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+                            (noise >> 24) as u8 | 0x80
+                        })
+                        .chain(*b"\n")
+                        .collect();
+                    master.write_all(&garbage).unwrap();
+                }
+                master.flush().unwrap();
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            master
+        })
+    };
+    let found = d.wait_log("baud rate found");
+    assert!(found.contains("38400"), "{found}");
+    let fixes = receive(&sub, 4);
+    // The first may be the tail of an epoch the probe read; the others are whole.
+    for f in &fixes[1..] {
+        assert_eq!(f.valid_mask & v::LAT_LON, v::LAT_LON);
+        assert_eq!(f.hdop, 0.9);
+    }
+    assert!(fixes.windows(2).all(|w| w[0].utc_ns < w[1].utc_ns));
+    done.store(true, Ordering::Relaxed);
+    let master = writer.join().unwrap();
+    let exit = d.stop();
+    assert_eq!(field(&exit, "baud"), "38400", "{exit}");
+    // 4800 and 9600 were tried first, and gave nothing but garbage.
+    assert!(num(&exit, "baud_switches") >= 2, "{exit}");
+    assert!(num(&exit, "probe_rejected_lines") >= 2, "{exit}");
+    assert!(num(&exit, "probe_valid_lines") >= 2, "{exit}");
+    assert!(num(&exit, "probe_bytes") > 0, "{exit}");
+    drop((master, slave));
+}

@@ -130,7 +130,7 @@ fn a_recording_is_what_the_receiver_sent_on_realtime_and_replays_to_the_same_fix
     let rec = env.dir.join("rec.tnmea");
     let bus = Bus::open("gps-test-sub", &env.bus_config()).unwrap();
     let sub = bus.subscriber(GPS_FIX).unwrap();
-    let d = env.start_with(&dev, "", &["--record", rec.to_str().unwrap()]);
+    let d = env.start_with(&dev, "baud = 4800\n", &["--record", rec.to_str().unwrap()]);
     d.wait_log("device opened");
     let mut windows = Vec::new();
     for k in 0..4 {

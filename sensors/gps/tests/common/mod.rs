@@ -74,15 +74,16 @@ impl Env {
 
     /// gpsdr-gps on `device` (a pty), fast reads and back-off; `extra` config lines appended.
     pub fn start(&self, device: &Path) -> Daemon {
-        self.start_with(device, "", &[])
+        self.start_with(device, "baud = 4800\n", &[])
     }
 
-    pub fn start_with(&self, device: &Path, extra_toml: &str, args: &[&str]) -> Daemon {
+    /// `serial`: more `[serial]` keys (the baud among them).
+    pub fn start_with(&self, device: &Path, serial: &str, args: &[&str]) -> Daemon {
         let cfg = self.dir.join("gps.toml");
         std::fs::write(
             &cfg,
             format!(
-                "[serial]\ndevice = {:?}\nbaud = 4800\nread_timeout_ms = 20\nreopen_backoff_min_ms = 50\nreopen_backoff_max_ms = 200\n{extra_toml}",
+                "[serial]\ndevice = {:?}\nread_timeout_ms = 20\nreopen_backoff_min_ms = 50\nreopen_backoff_max_ms = 200\n{serial}",
                 device.display().to_string()
             ),
         )

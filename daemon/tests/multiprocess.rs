@@ -258,8 +258,12 @@ fn separate_processes_give_the_poses_of_gpsdr_replay_bit_for_bit() {
     assert!(cal.contains("vehicle_id = \"rav4\""), "{cal}");
 }
 
+/// Was ignored with gpsdr-drive-pub: it timed out once beside the equivalence test. The
+/// likely cause: after the kill the daemon waits for the GPS (stall breaker, 2 s), and
+/// the CAN publisher then caught up on its real-time schedule in one burst, which
+/// overflowed `gpsdr sub`'s 64-pose queue. `gpsdr_pace::SpeedClock` restarts its
+/// schedule after a hold-up instead (`MAX_LAG`).
 #[test]
-#[ignore = "passes alone at the drive's pace (60 s), failed (timeout) once when run beside the equivalence test in the full suite; not yet traced. Run: cargo nextest run -p gpsdr-daemon --run-ignored only"]
 fn a_killed_gps_publisher_leaves_the_poses_going_in_dead_reckoning() {
     let (replay, lsb) = common::replay_poses(&common::rav4());
     let bus = TestBus::new("gpskill");

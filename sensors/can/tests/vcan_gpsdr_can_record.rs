@@ -83,12 +83,13 @@ impl Proc {
     }
 }
 
+/// Receives until `got` holds `n` samples.
 fn receive_gyro(
     sub: &gpsdr_ipc_types::TopicSubscriber<GyroSampleV1>,
     n: usize,
+    mut got: Vec<GyroSampleV1>,
 ) -> Vec<GyroSampleV1> {
     let end = Instant::now() + WAIT;
-    let mut got = Vec::new();
     while got.len() < n {
         assert!(Instant::now() < end, "{} of {n} gyro samples", got.len());
         match sub.receive().unwrap() {
@@ -156,6 +157,8 @@ fn vcan_gpsdr_can_records_the_frames_it_reads_as_candump_and_they_replay() {
     d.wait_log("listening on vcan0");
 
     let rt0 = realtime_ns();
+    // Received while sending: the subscriber's queue holds 64.
+    let mut live = Vec::new();
     for (k, (fid, bytes)) in frames.iter().enumerate() {
         let f = CanFrame::new(StandardId::new(*fid as u16).unwrap(), bytes).unwrap();
         loop {
@@ -169,10 +172,13 @@ fn vcan_gpsdr_can_records_the_frames_it_reads_as_candump_and_they_replay() {
         // Never more than a socket buffer ahead of the reader (docs/TESTING.md).
         if k % 32 == 31 {
             std::thread::sleep(Duration::from_millis(2));
+            while let Some(g) = gyro_sub.receive().unwrap() {
+                live.push(g);
+            }
         }
     }
     let rt1 = realtime_ns();
-    let live = receive_gyro(&gyro_sub, yaw_frames);
+    let live = receive_gyro(&gyro_sub, yaw_frames, live);
     Command::new("kill")
         .args(["-TERM", &d.child.id().to_string()])
         .status()
@@ -221,11 +227,12 @@ fn vcan_gpsdr_can_records_the_frames_it_reads_as_candump_and_they_replay() {
             cfg.to_str().unwrap(),
             "--replay",
             rec.to_str().unwrap(),
+            // The sending took a few tens of ms: a quarter of its pace.
             "--speed",
-            "1",
+            "0.25",
         ],
     );
-    let replayed = receive_gyro(&gyro_sub, yaw_frames);
+    let replayed = receive_gyro(&gyro_sub, yaw_frames, Vec::new());
     p.wait_log("replay exit");
     let mut child = p.child;
     assert!(child.wait().unwrap().success());

@@ -296,3 +296,32 @@ fn replay_iface_reads_only_the_interfaces_named() {
     // The mapped messages are on can0.
     assert_eq!(field(&exit, "gyro") + field(&exit, "wheel"), 0, "{exit}");
 }
+
+#[test]
+fn sigterm_ends_a_replay_cleanly() {
+    let env = Env::new("term");
+    let (slice, cfg, _) = env.inputs();
+    let bus = Bus::open("can-test-sub", &env.bus).unwrap();
+    let gyro_sub = bus.subscriber(CAN_GYRO).unwrap();
+    let _wheel_sub = bus.subscriber(CAN_WHEEL).unwrap();
+    let (child, log) = env.spawn(&[
+        "--config",
+        cfg.to_str().unwrap(),
+        "--replay",
+        slice.to_str().unwrap(),
+        "--speed",
+        "1",
+    ]);
+    let end = Instant::now() + WAIT;
+    while gyro_sub.receive().unwrap().is_none() {
+        assert!(Instant::now() < end, "no gyro sample");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let exit = finish(child, &log);
+    assert!(exit.contains("(stopped)"), "{exit}");
+    assert!(field(&exit, "frames") < SLICE_LINES as u64, "{exit}");
+}

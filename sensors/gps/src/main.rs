@@ -29,7 +29,8 @@ struct Args {
     #[arg(long, value_name = "FILE", conflicts_with = "record")]
     replay: Option<PathBuf>,
     /// Replay speed on the log's clock: 1 real time, 20 twenty times faster, 0 as fast as
-    /// gpsdrd takes the fixes (held to --fixes-ahead fixes ahead of its poses).
+    /// gpsdrd takes the fixes (held to --fixes-ahead fixes ahead of its poses). Beside
+    /// `gpsdr-can --replay` and gpsdrd in exact order, use 0: the CAN replay sets the pace.
     #[arg(long, default_value_t = 1.0, value_parser = parse_speed, requires = "replay")]
     speed: f64,
     /// Replay: most fixes published ahead of gpsdrd's last pose (while it runs).

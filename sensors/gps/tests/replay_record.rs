@@ -182,3 +182,18 @@ fn a_recording_is_what_the_receiver_sent_on_realtime_and_replays_to_the_same_fix
     }
     drop(slave);
 }
+
+#[test]
+fn sigterm_ends_a_replay_cleanly() {
+    let env = Env::new("term");
+    let bus = Bus::open("gps-test-sub", &env.bus_config()).unwrap();
+    let sub = bus.subscriber(GPS_FIX).unwrap();
+    let log = rav4_gps();
+    let d = env.spawn(&["--replay", log.to_str().unwrap(), "--speed", "1"]);
+    receive(&sub, 2);
+    let exit = d.stop_with("replay exit");
+    assert!(exit.contains("(stopped)"), "{exit}");
+    assert!(num(&exit, "fixes") < 60, "{exit}");
+    let (alive, dead) = env.nodes();
+    assert_eq!((alive, dead), (vec!["gps-test-sub".to_owned()], 0));
+}

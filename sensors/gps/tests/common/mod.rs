@@ -161,13 +161,18 @@ impl Daemon {
         exit
     }
 
-    pub fn stop(mut self) -> String {
+    pub fn stop(self) -> String {
+        self.stop_with("exit: ")
+    }
+
+    /// SIGTERM, a clean exit, and the log line containing `exit_line`.
+    pub fn stop_with(mut self, exit_line: &str) -> String {
         // SAFETY: kill(2) on our own child's pid.
         assert_eq!(
             unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) },
             0
         );
-        let exit = self.wait_log("exit: ");
+        let exit = self.wait_log(exit_line);
         let st = self.child.wait().unwrap();
         assert!(st.success(), "gpsdr-gps exited with {st}");
         exit

@@ -1,9 +1,8 @@
 //! A decoded drive folder as the bus messages the sensor processes publish.
 //!
-//! A drive read through `gpsdr_decode::drive_folder` (the code `gpsdr replay` reads it
-//! with) gives here the messages `gpsdr-gps --replay` and `gpsdr-can --replay` publish
-//! for its logs, so the daemon's tests see the inputs `gpsdr replay` sees, as bus
-//! messages:
+//! `gpsdr-drive-pub` reads a drive through `gpsdr_decode::drive_folder` (the code
+//! `gpsdr replay` reads it with) and publishes what comes out of here, so the daemon
+//! sees the inputs `gpsdr replay` sees, as bus messages:
 //!
 //! - a yaw-rate sample: a gyro message at the frame's stamp (receive time and validity);
 //! - wheel speeds or pulse counters: a wheel message with the direction last decoded as

@@ -8,8 +8,7 @@
 //! `gpsdrd --record`) is pure: no IO, no clock, so the tests drive it directly.
 //!
 //! [`drive_messages`] turns a decoded drive folder into the bus messages the sensor
-//! processes publish when they replay its logs (`gpsdr-gps --replay`, `gpsdr-can
-//! --replay`), for the daemon's in-process tests.
+//! processes would have published, for `gpsdr-drive-pub` (tests and the live demo).
 
 pub mod calibration;
 pub mod config;

@@ -1,9 +1,9 @@
-//! Separate OS processes over iceoryx2, each test on its own bus (prefix and root):
-//! `gpsdr-drive-pub --sensor gps`, `gpsdr-drive-pub --sensor can`, `gpsdrd` and
-//! `gpsdr sub fusion/pose`, on the real RAV4 minute.
+//! Separate OS processes over iceoryx2, each test on its own bus (prefix and root): the
+//! real sensor processes replaying the RAV4 minute's logs (`gpsdr-gps --replay
+//! gps.tnmea`, `gpsdr-can --replay can.log`), `gpsdrd` and `gpsdr sub fusion/pose`.
 //!
-//! - the poses `gpsdr sub` prints are those of `gpsdr replay`, bit for bit (every field
-//!   the core makes);
+//! - the poses `gpsdr sub` prints are those of `gpsdr replay` on the drive folder, bit
+//!   for bit (every field the core makes);
 //! - the GPS publisher SIGKILLed half way: the pose stream goes on, one pose per gyro
 //!   sample, and says the GPS is silent and the mode is dead reckoning.
 
@@ -56,21 +56,27 @@ impl Drop for TestBus {
     }
 }
 
-/// `gpsdr` from gpsdr-cli, built if this test run did not build it.
-fn gpsdr_exe() -> PathBuf {
+/// A binary of another package of the workspace, built (if this test run did not
+/// build it) into the same target directory as gpsdrd.
+fn workspace_exe(package: &str, bin: &str) -> PathBuf {
     let debug = PathBuf::from(env!("CARGO_BIN_EXE_gpsdrd"))
         .parent()
         .unwrap()
         .to_path_buf();
-    let exe = debug.join("gpsdr");
+    let exe = debug.join(bin);
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let st = Command::new(cargo)
-        .args(["build", "-q", "-p", "gpsdr-cli", "--bin", "gpsdr"])
+        .args(["build", "-q", "-p", package, "--bin", bin])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .status()
         .unwrap();
-    assert!(st.success() && exe.is_file(), "building gpsdr");
+    assert!(st.success() && exe.is_file(), "building {bin}");
     exe
+}
+
+/// `gpsdr` from gpsdr-cli.
+fn gpsdr_exe() -> PathBuf {
+    workspace_exe("gpsdr-cli", "gpsdr")
 }
 
 fn first_line_containing(r: &mut impl BufRead, what: &str) {
@@ -130,6 +136,10 @@ struct Pipeline {
 
 fn start(bus: &TestBus, n: usize, lsb: f64, can_speed: &str) -> Pipeline {
     let drive = common::rav4();
+    let (gps_exe, can_exe) = (
+        workspace_exe("gpsdr-gps", "gpsdr-gps"),
+        workspace_exe("gpsdr-can", "gpsdr-can"),
+    );
     let cfg = bus.dir.join("gpsdrd.toml");
     std::fs::write(
         &cfg,
@@ -169,20 +179,31 @@ fn start(bus: &TestBus, n: usize, lsb: f64, can_speed: &str) -> Pipeline {
         .stderr(Stdio::inherit())
         .spawn()
         .unwrap();
-    let publisher = Path::new(env!("CARGO_BIN_EXE_gpsdr-drive-pub"));
-    let mut gps = bus
-        .cmd(publisher)
-        .args(["--sensor", "gps"])
-        .arg(&drive)
-        .stdout(Stdio::piped())
+    // The drive's mapping; every other key at its default (gpsdr-gps's latency is the
+    // drive folders' 0.2 s).
+    let can_cfg = bus.dir.join("gpsdr-can.toml");
+    std::fs::write(
+        &can_cfg,
+        format!("[can]\nmapping = {:?}\n", drive.join("mapping.toml")),
+    )
+    .unwrap();
+    // Started together, CAN first: start order does not matter (in exact order the
+    // daemon waits for both). GPS at speed 0 keeps its fixes ahead of the poses; the
+    // CAN replay's speed sets the pace.
+    let can = bus
+        .cmd(&can_exe)
+        .arg("--config")
+        .arg(&can_cfg)
+        .arg("--replay")
+        .arg(drive.join("can.log"))
+        .args(["--speed", can_speed])
         .spawn()
         .unwrap();
-    // The first fixes are in the daemon's queue before any CAN sample is published.
-    first_line_containing(&mut BufReader::new(gps.stdout.take().unwrap()), "ready");
-    let can = bus
-        .cmd(publisher)
-        .args(["--sensor", "can", "--speed", can_speed])
-        .arg(&drive)
+    let gps = bus
+        .cmd(&gps_exe)
+        .arg("--replay")
+        .arg(drive.join("gps.tnmea"))
+        .args(["--speed", "0"])
         .spawn()
         .unwrap();
     Pipeline {
@@ -226,8 +247,8 @@ fn separate_processes_give_the_poses_of_gpsdr_replay_bit_for_bit() {
         .lines()
         .map(|l| pose_from_json(&l.unwrap()))
         .collect();
-    stop(p);
     assert_eq!(got.len(), expected.len(), "one pose per gyro sample");
+    stop(p);
     for (i, g) in got.iter().enumerate() {
         assert_eq!(g.header.seq, i as u64, "no pose lost");
     }
@@ -237,8 +258,12 @@ fn separate_processes_give_the_poses_of_gpsdr_replay_bit_for_bit() {
     assert!(cal.contains("vehicle_id = \"rav4\""), "{cal}");
 }
 
+/// Was ignored with gpsdr-drive-pub: it timed out once beside the equivalence test. The
+/// likely cause: after the kill the daemon waits for the GPS (stall breaker, 2 s), and
+/// the CAN publisher then caught up on its real-time schedule in one burst, which
+/// overflowed `gpsdr sub`'s 64-pose queue. `gpsdr_pace::SpeedClock` restarts its
+/// schedule after a hold-up instead (`MAX_LAG`).
 #[test]
-#[ignore = "passes alone at the drive's pace (60 s), failed (timeout) once when run beside the equivalence test in the full suite; not yet traced. Run: cargo nextest run -p gpsdr-daemon --run-ignored only"]
 fn a_killed_gps_publisher_leaves_the_poses_going_in_dead_reckoning() {
     let (replay, lsb) = common::replay_poses(&common::rav4());
     let bus = TestBus::new("gpskill");

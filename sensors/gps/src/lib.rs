@@ -5,8 +5,23 @@
 //! epochs ([`gpsdr_decode::gps_epoch`]), and each epoch is published as a
 //! [`GpsFixV1`] ([`fix_message`]). A device that vanishes is reopened with back-off
 //! ([`run`]); nothing a receiver sends can stop the loop.
+//!
+//! - Fixes are numbered with one [`SeqCounter`] over the process's services (the
+//!   daemon's merger orders each process by it).
+//! - `--record FILE` ([`record`]): every line read, as timestamped NMEA on
+//!   `CLOCK_REALTIME` (`# clock=realtime`), the clock `candump -l` uses.
+//! - `--replay FILE --speed X` ([`replay`]): a timestamped or plain NMEA log published
+//!   instead of the device, with the times `gpsdr replay` gives its fixes, paced by
+//!   `gpsdr-pace` (speed; back-pressure from the daemon's poses).
+//!
+//! Time of validity, live: `t_valid = t_receive - [fix] latency_ms`, the first byte's
+//! monotonic read time minus the receiver's output latency (default 0.2 s, the drive
+//! folders' default: the u-blox M8 on the comma2k19 RAV4 minute).
 
+pub mod baud_probe;
 pub mod config;
+pub mod record;
+pub mod replay;
 
 use std::io::{self, Read};
 use std::path::Path;
@@ -14,17 +29,22 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use anyhow::Context;
 use gpsdr_decode::gps_epoch::{EpochAssembler, EpochConfig, NmeaCounts};
 use gpsdr_decode::gps_fix::GpsFix;
 use gpsdr_fusion::time::{MonoTime, Span};
+use gpsdr_ipc_types::bus::SeqCounter;
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gps_fix::gps_fix_valid as v;
 use gpsdr_ipc_types::header::source;
 use gpsdr_ipc_types::services::GPS_FIX;
 use gpsdr_ipc_types::{Bus, GpsFixV1, HeaderV1, TopicPublisher};
-use tracing::{info, warn};
+use tracing::{debug, info, warn};
 
+use baud_probe::{BaudProbe, ProbeCounts};
 pub use config::Config;
+use config::{AUTO_BAUDS, Baud};
+use record::NmeaRecorder;
 
 /// Longest line kept; a longer run of bytes without `\n` is cut here and rejected as too long.
 pub const MAX_LINE_BYTES: usize = 256;
@@ -122,6 +142,12 @@ pub struct Stats {
     pub opens: u64,
     pub open_failures: u64,
     pub partial_lines_dropped: u64,
+    /// The line's rate: configured, or found by probing (`baud = "auto"`).
+    pub baud: Option<u32>,
+    /// What probing the rate counted (the wrong rates' garbage).
+    pub probe: ProbeCounts,
+    /// Lines that could not be written to the `--record` file.
+    pub record_errors: u64,
     /// Total time the device was gone, over all outages.
     pub gone_total: Duration,
     pub last_outage: Option<Duration>,
@@ -133,8 +159,9 @@ fn counts_line(c: &NmeaCounts, s: &Stats) -> String {
     format!(
         "fixes={} lines={} used={} skipped={} rejected={} bad_checksum={} non_ascii={} \
          too_long={} not_a_sentence={} truncated={} malformed={} late={} comments={} bytes={} \
-         partial_lines_dropped={} read_errors={} publish_errors={} opens={} open_failures={} \
-         gone_total_s={:.3} last_outage_s={}",
+         partial_lines_dropped={} read_errors={} publish_errors={} record_errors={} opens={} \
+         open_failures={} gone_total_s={:.3} last_outage_s={} baud={} probe_bytes={} \
+         probe_valid_lines={} probe_rejected_lines={} baud_switches={}",
         s.fixes_published,
         c.lines,
         c.used,
@@ -152,25 +179,33 @@ fn counts_line(c: &NmeaCounts, s: &Stats) -> String {
         s.partial_lines_dropped,
         s.read_errors,
         s.publish_errors,
+        s.record_errors,
         s.opens,
         s.open_failures,
         s.gone_total.as_secs_f64(),
         s.last_outage
             .map(|d| format!("{:.3}", d.as_secs_f64()))
             .unwrap_or_else(|| "none".into()),
+        s.baud
+            .map(|b| b.to_string())
+            .unwrap_or_else(|| "none".into()),
+        s.probe.bytes,
+        s.probe.valid_lines,
+        s.probe.rejected_lines,
+        s.probe.switches,
     )
 }
 
-fn open_port(cfg: &Config) -> serialport::Result<Box<dyn serialport::SerialPort>> {
+fn open_port(cfg: &Config, baud: u32) -> serialport::Result<Box<dyn serialport::SerialPort>> {
     let path = cfg.device.to_string_lossy();
     // The timeout is never 0: serialport's default of 0 makes every read return at once.
-    serialport::new(path, cfg.baud)
-        .timeout(cfg.read_timeout)
-        .open()
+    serialport::new(path, baud).timeout(cfg.read_timeout).open()
 }
 
 enum Device {
     Open(Box<dyn serialport::SerialPort>),
+    /// Open, the rate not known yet (`baud = "auto"`).
+    Probing(Box<dyn serialport::SerialPort>, BaudProbe),
     Gone {
         since: Instant,
         next_try: Instant,
@@ -180,13 +215,30 @@ enum Device {
     },
 }
 
-fn span(d: Duration) -> Span {
+pub(crate) fn span(d: Duration) -> Span {
     Span::from_ns(i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
 }
 
-/// The program: reads `cfg.device` until `stop` is set, publishing every fix.
-pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Stats> {
-    let mut publisher: TopicPublisher<GpsFixV1> = bus.publisher(GPS_FIX)?;
+/// The program: reads `cfg.device` until `stop` is set, publishing every fix; with
+/// `record`, also writes every line read to that file ([`record`]).
+pub fn run(
+    cfg: &Config,
+    bus: &Bus,
+    stop: Arc<AtomicBool>,
+    record: Option<&Path>,
+) -> anyhow::Result<Stats> {
+    // One sequence over the process's services (today the one fix service).
+    let seq = SeqCounter::new();
+    let mut publisher: TopicPublisher<GpsFixV1> = bus.publisher_with_seq(GPS_FIX, &seq)?;
+    let mut recorder = match record {
+        Some(p) => {
+            let r = NmeaRecorder::open(p)
+                .with_context(|| format!("opening the recording {}", p.display()))?;
+            info!(file = %p.display(), "recording timestamped NMEA on CLOCK_REALTIME");
+            Some(r)
+        }
+        None => None,
+    };
     let mut asm = EpochAssembler::new(EpochConfig {
         silence_timeout: span(cfg.silence_timeout),
         cycles_to_learn: cfg.cycles_to_learn,
@@ -205,10 +257,13 @@ pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Sta
     let mut next_status = start + cfg.status_interval;
     info!(
         device = %cfg.device.display(),
-        baud = cfg.baud,
+        baud = %cfg.baud,
         service = GPS_FIX.spec.name,
         "gpsdr-gps started"
     );
+    if let Baud::Fixed(b) = cfg.baud {
+        stats.baud = Some(b);
+    }
 
     while !stop.load(Ordering::Relaxed) {
         let now = Instant::now();
@@ -216,6 +271,7 @@ pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Sta
             next_status = now + cfg.status_interval;
             let state = match &dev {
                 Device::Open(_) => "open".to_owned(),
+                Device::Probing(_, p) => format!("open, probing {} baud", p.rate()),
                 Device::Gone { since, .. } => {
                     format!("gone for {:.1} s", now.duration_since(*since).as_secs_f64())
                 }
@@ -236,7 +292,11 @@ pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Sta
                     std::thread::sleep((*next_try - now).min(cfg.read_timeout));
                     continue;
                 }
-                match open_port(cfg) {
+                let baud = match cfg.baud {
+                    Baud::Fixed(b) => b,
+                    Baud::Auto => BaudProbe::new(stats.baud, cfg.baud_probe, now).rate(),
+                };
+                match open_port(cfg, baud) {
                     Ok(port) => {
                         stats.opens += 1;
                         if *was_open {
@@ -252,7 +312,14 @@ pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Sta
                         } else {
                             info!(device = %cfg.device.display(), "device opened");
                         }
-                        dev = Device::Open(port);
+                        dev = match cfg.baud {
+                            Baud::Fixed(_) => Device::Open(port),
+                            Baud::Auto => {
+                                let p = BaudProbe::new(stats.baud, cfg.baud_probe, now);
+                                info!(baud = p.rate(), "probing the baud rate");
+                                Device::Probing(port, p)
+                            }
+                        };
                     }
                     Err(e) => {
                         stats.open_failures += 1;
@@ -272,7 +339,22 @@ pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Sta
                 Ok(n) => {
                     let t = monotonic_now();
                     stats.bytes += n as u64;
-                    splitter.push(&buf[..n], t, |line, t0| asm.push_line(line, t0));
+                    match &mut recorder {
+                        None => splitter.push(&buf[..n], t, |line, t0| asm.push_line(line, t0)),
+                        Some(r) => {
+                            r.note_clocks();
+                            splitter.push(&buf[..n], t, |line, t0| {
+                                if let Err(e) = r.line(line, t0) {
+                                    stats.record_errors += 1;
+                                    if stats.record_errors == 1 {
+                                        warn!("writing {} failed: {e}", r.path().display());
+                                    }
+                                }
+                                asm.push_line(line, t0)
+                            });
+                            let _ = r.flush_now_and_then();
+                        }
+                    }
                 }
                 Err(e)
                     if matches!(
@@ -290,6 +372,63 @@ pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Sta
                     dev = gone(&mut asm, &mut splitter, &mut stats, cfg, &why);
                 }
             },
+            Device::Probing(port, probe) => {
+                let locked = match port.read(&mut buf) {
+                    Ok(0) => Err("end of file".to_owned()),
+                    Ok(n) => {
+                        stats.bytes += n as u64;
+                        Ok(probe.push(&buf[..n], &mut stats.probe))
+                    }
+                    Err(e)
+                        if matches!(
+                            e.kind(),
+                            io::ErrorKind::TimedOut
+                                | io::ErrorKind::WouldBlock
+                                | io::ErrorKind::Interrupted
+                        ) =>
+                    {
+                        Ok(false)
+                    }
+                    Err(e) => {
+                        stats.read_errors += 1;
+                        Err(format!("{e} ({:?})", e.kind()))
+                    }
+                };
+                match locked {
+                    Err(why) => dev = gone(&mut asm, &mut splitter, &mut stats, cfg, &why),
+                    Ok(true) => {
+                        let b = probe.rate();
+                        stats.baud = Some(b);
+                        info!(baud = b, "baud rate found: {b} (checksummed NMEA)");
+                        let Device::Probing(port, _) =
+                            std::mem::replace(&mut dev, Device::gone_now(cfg))
+                        else {
+                            unreachable!("matched above")
+                        };
+                        dev = Device::Open(port);
+                    }
+                    Ok(false) => {
+                        if let Some(b) = probe.poll(Instant::now(), &mut stats.probe) {
+                            if probe.wrapped() {
+                                warn!(
+                                    "no checksummed NMEA at any of {AUTO_BAUDS:?} baud yet; trying again"
+                                );
+                            }
+                            let switched = port
+                                .set_baud_rate(b)
+                                .and_then(|()| port.clear(serialport::ClearBuffer::Input));
+                            match switched {
+                                Ok(()) => debug!(baud = b, "probing"),
+                                Err(e) => {
+                                    stats.read_errors += 1;
+                                    let why = format!("setting {b} baud: {e}");
+                                    dev = gone(&mut asm, &mut splitter, &mut stats, cfg, &why);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
         }
         while let Some(fix) = asm.next_fix() {
             let msg = fix_message(&fix, latency, cfg.source_instance);
@@ -301,6 +440,12 @@ pub fn run(cfg: &Config, bus: &Bus, stop: Arc<AtomicBool>) -> anyhow::Result<Sta
                 }
             }
         }
+    }
+    if let Some(r) = &mut recorder
+        && let Err(e) = r.flush()
+    {
+        stats.record_errors += 1;
+        warn!("writing {} failed: {e}", r.path().display());
     }
     asm.finish();
     while let Some(fix) = asm.next_fix() {
@@ -328,12 +473,18 @@ fn gone(
     }
     // What arrived of the open epoch is still a fix of its time.
     asm.finish();
-    let now = Instant::now();
-    Device::Gone {
-        since: now,
-        next_try: now + cfg.reopen_backoff_min,
-        backoff: cfg.reopen_backoff_min,
-        was_open: true,
+    Device::gone_now(cfg)
+}
+
+impl Device {
+    fn gone_now(cfg: &Config) -> Device {
+        let now = Instant::now();
+        Device::Gone {
+            since: now,
+            next_try: now + cfg.reopen_backoff_min,
+            backoff: cfg.reopen_backoff_min,
+            was_open: true,
+        }
     }
 }
 

@@ -1,8 +1,9 @@
 //! A decoded drive folder as the bus messages the sensor processes publish.
 //!
-//! `gpsdr-drive-pub` reads a drive through `gpsdr_decode::drive_folder` (the code
-//! `gpsdr replay` reads it with) and publishes what comes out of here, so the daemon
-//! sees the inputs `gpsdr replay` sees, as bus messages:
+//! The in-process equivalence tests (daemon/tests/equivalence.rs) read a drive through
+//! `gpsdr_decode::drive_folder` (the code `gpsdr replay` reads it with) and feed the
+//! daemon's merger and feeder what comes out of here, the inputs `gpsdr replay` sees as
+//! bus messages:
 //!
 //! - a yaw-rate sample: a gyro message at the frame's stamp (receive time and validity);
 //! - wheel speeds or pulse counters: a wheel message with the direction last decoded as

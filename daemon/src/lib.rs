@@ -8,7 +8,7 @@
 //! `gpsdrd --record`) is pure: no IO, no clock, so the tests drive it directly.
 //!
 //! [`drive_messages`] turns a decoded drive folder into the bus messages the sensor
-//! processes would have published, for `gpsdr-drive-pub` (tests and the live demo).
+//! processes would have published, for the in-process equivalence tests.
 
 pub mod calibration;
 pub mod config;

@@ -1,5 +1,5 @@
 //! The calibration file under faults, with the real daemon as a separate process on the
-//! real RAV4 minute (two `gpsdr-drive-pub` publishers on a private bus):
+//! real RAV4 minute (`gpsdr-can --replay` and `gpsdr-gps --replay` on a private bus):
 //!
 //! - SIGKILL between the temp file's fsync and the rename (a test hook holds the daemon
 //!   there): the old file stays, whole; the next start is warm from it;
@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
-use common::procs::{TestBus, kill};
+use common::procs::{TestBus, kill, sensor_replays};
 use gpsdr_daemon::calibration::{self, CalibrationFile, CalibrationLoadError};
 use gpsdr_fusion::startup::Calibration;
 
@@ -122,18 +122,8 @@ fn start(bus: &TestBus, cfg: &Path, env: &[(&str, String)], drive: bool) -> Run 
     });
     let mut publishers = Vec::new();
     if drive {
-        let exe = Path::new(env!("CARGO_BIN_EXE_gpsdr-drive-pub"));
-        for sensor in ["gps", "can"] {
-            publishers.push(
-                bus.cmd(exe)
-                    .args(["--sensor", sensor])
-                    .arg(common::rav4())
-                    .stdout(Stdio::null())
-                    .stderr(Stdio::null())
-                    .spawn()
-                    .unwrap(),
-            );
-        }
+        let (can, gps) = sensor_replays(bus, &common::rav4(), "0");
+        publishers.extend([can, gps]);
     }
     Run {
         daemon,

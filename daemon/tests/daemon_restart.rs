@@ -1,5 +1,5 @@
 //! `gpsdrd` SIGKILLed under load and started again, as separate processes on the real
-//! RAV4 minute (two `gpsdr-drive-pub` publishers at twice the drive's pace, one
+//! RAV4 minute (`gpsdr-can --replay` at twice the drive's pace, `gpsdr-gps --replay`, one
 //! `gpsdr sub`, a private bus): the subscriber is never restarted and gets the new
 //! daemon's poses; the new daemon starts warm from the calibration the old one saved.
 //! Prints the poses lost and the recovery time.
@@ -12,7 +12,7 @@ use std::process::Stdio;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use common::procs::{TestBus, first_line_containing, gpsdr_exe, kill};
+use common::procs::{TestBus, first_line_containing, gpsdr_exe, kill, sensor_replays};
 
 fn t_valid_ns(line: &str) -> i64 {
     let v: serde_json::Value = serde_json::from_str(line).unwrap();
@@ -74,20 +74,7 @@ fn subscribers_carry_on_across_a_daemon_sigkill_and_restart() {
             .unwrap()
     };
     let mut daemon = start_daemon();
-    let publisher = Path::new(env!("CARGO_BIN_EXE_gpsdr-drive-pub"));
-    let mut gps = bus
-        .cmd(publisher)
-        .args(["--sensor", "gps"])
-        .arg(&drive)
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut can = bus
-        .cmd(publisher)
-        .args(["--sensor", "can", "--speed", "2"])
-        .arg(&drive)
-        .spawn()
-        .unwrap();
+    let (mut can, mut gps) = sensor_replays(&bus, &drive, "2");
 
     let mut got: Vec<(Instant, String)> = Vec::new();
     let recv = |got: &mut Vec<(Instant, String)>, limit: Duration| -> bool {

@@ -56,7 +56,7 @@ fn the_rav4_minute_through_the_daemon_path_matches_replay_bit_for_bit() {
     let mut shuffled = Vec::new();
     let (mut g, mut c) = (0, 0);
     while g < gps.len() || c < can.len() {
-        // All fixes ahead of the CAN stream by a few, as gpsdr-drive-pub keeps them.
+        // All fixes ahead of the CAN stream by a few, as the paced sensor replays keep them.
         while g < gps.len() && (c >= can.len() || gps[g] < can[c.min(can.len() - 1)] + 40) {
             shuffled.push(gps[g]);
             g += 1;

@@ -10,85 +10,13 @@
 mod common;
 
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdout, Command, Stdio};
+use std::path::Path;
+use std::process::{Child, ChildStdout, Stdio};
+
+use common::procs::{TestBus, first_line_containing, gpsdr_exe, kill, sensor_replays};
 
 use gpsdr_ipc_types::PoseV1;
 use gpsdr_ipc_types::pose::{fusion_mode, pose_flags};
-
-struct TestBus {
-    prefix: String,
-    root: PathBuf,
-    dir: PathBuf,
-}
-
-impl TestBus {
-    fn new(name: &str) -> Self {
-        let pid = std::process::id();
-        let dir = std::env::temp_dir().join(format!("gpsdrd-test-{name}-{pid}"));
-        std::fs::create_dir_all(&dir).unwrap();
-        TestBus {
-            prefix: format!("gpsdrt{pid}{}_", &name[..3]),
-            root: dir.join("iox2"),
-            dir,
-        }
-    }
-
-    fn cmd(&self, exe: &Path) -> Command {
-        let mut c = Command::new(exe);
-        c.env("GPSDR_IOX2_PREFIX", &self.prefix)
-            .env("GPSDR_IOX2_ROOT", &self.root)
-            .stdin(Stdio::null());
-        c
-    }
-}
-
-impl Drop for TestBus {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.dir);
-        if let Ok(entries) = std::fs::read_dir("/dev/shm") {
-            for e in entries.flatten() {
-                if e.file_name().to_string_lossy().starts_with(&self.prefix) {
-                    let _ = std::fs::remove_file(e.path());
-                }
-            }
-        }
-    }
-}
-
-/// A binary of another package of the workspace, built (if this test run did not
-/// build it) into the same target directory as gpsdrd.
-fn workspace_exe(package: &str, bin: &str) -> PathBuf {
-    let debug = PathBuf::from(env!("CARGO_BIN_EXE_gpsdrd"))
-        .parent()
-        .unwrap()
-        .to_path_buf();
-    let exe = debug.join(bin);
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let st = Command::new(cargo)
-        .args(["build", "-q", "-p", package, "--bin", bin])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .status()
-        .unwrap();
-    assert!(st.success() && exe.is_file(), "building {bin}");
-    exe
-}
-
-/// `gpsdr` from gpsdr-cli.
-fn gpsdr_exe() -> PathBuf {
-    workspace_exe("gpsdr-cli", "gpsdr")
-}
-
-fn first_line_containing(r: &mut impl BufRead, what: &str) {
-    let mut line = String::new();
-    loop {
-        line.clear();
-        assert!(r.read_line(&mut line).unwrap() > 0, "EOF before {what:?}");
-        if line.contains(what) {
-            return;
-        }
-    }
-}
 
 fn pose_from_json(line: &str) -> PoseV1 {
     let v: serde_json::Value = serde_json::from_str(line).unwrap();
@@ -136,10 +64,6 @@ struct Pipeline {
 
 fn start(bus: &TestBus, n: usize, lsb: f64, can_speed: &str) -> Pipeline {
     let drive = common::rav4();
-    let (gps_exe, can_exe) = (
-        workspace_exe("gpsdr-gps", "gpsdr-gps"),
-        workspace_exe("gpsdr-can", "gpsdr-can"),
-    );
     let cfg = bus.dir.join("gpsdrd.toml");
     std::fs::write(
         &cfg,
@@ -179,33 +103,11 @@ fn start(bus: &TestBus, n: usize, lsb: f64, can_speed: &str) -> Pipeline {
         .stderr(Stdio::inherit())
         .spawn()
         .unwrap();
-    // The drive's mapping; every other key at its default (gpsdr-gps's latency is the
-    // drive folders' 0.2 s).
-    let can_cfg = bus.dir.join("gpsdr-can.toml");
-    std::fs::write(
-        &can_cfg,
-        format!("[can]\nmapping = {:?}\n", drive.join("mapping.toml")),
-    )
-    .unwrap();
     // Started together, CAN first: start order does not matter (in exact order the
     // daemon waits for both). GPS at speed 0 keeps its fixes ahead of the poses; the
-    // CAN replay's speed sets the pace.
-    let can = bus
-        .cmd(&can_exe)
-        .arg("--config")
-        .arg(&can_cfg)
-        .arg("--replay")
-        .arg(drive.join("can.log"))
-        .args(["--speed", can_speed])
-        .spawn()
-        .unwrap();
-    let gps = bus
-        .cmd(&gps_exe)
-        .arg("--replay")
-        .arg(drive.join("gps.tnmea"))
-        .args(["--speed", "0"])
-        .spawn()
-        .unwrap();
+    // CAN replay's speed sets the pace (gpsdr-gps's latency default is the drive
+    // folders' 0.2 s).
+    let (can, gps) = sensor_replays(bus, &drive, can_speed);
     Pipeline {
         sub,
         sub_out,
@@ -220,17 +122,8 @@ fn stop(mut p: Pipeline) {
     assert!(p.can.wait().unwrap().success(), "CAN publisher");
     let _ = p.gps.wait();
     // SIGTERM: a clean exit that saves the calibration.
-    unsafe_free_kill(p.daemon.id(), "TERM");
+    kill(p.daemon.id(), "TERM");
     assert!(p.daemon.wait().unwrap().success(), "gpsdrd on SIGTERM");
-}
-
-fn unsafe_free_kill(pid: u32, sig: &str) {
-    let st = Command::new("kill")
-        .arg(format!("-{sig}"))
-        .arg(pid.to_string())
-        .status()
-        .unwrap();
-    assert!(st.success());
 }
 
 #[test]
@@ -258,7 +151,7 @@ fn separate_processes_give_the_poses_of_gpsdr_replay_bit_for_bit() {
     assert!(cal.contains("vehicle_id = \"rav4\""), "{cal}");
 }
 
-/// Was ignored with gpsdr-drive-pub: it timed out once beside the equivalence test. The
+/// Was ignored with the old test publisher (gpsdr-drive-pub, now gone): it timed out once beside the equivalence test. The
 /// likely cause: after the kill the daemon waits for the GPS (stall breaker, 2 s), and
 /// the CAN publisher then caught up on its real-time schedule in one burst, which
 /// overflowed `gpsdr sub`'s 64-pose queue. `gpsdr_pace::SpeedClock` restarts its

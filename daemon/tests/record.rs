@@ -1,7 +1,7 @@
 //! `gpsdrd --record DIR` and `gpsdr replay DIR`: a field run becomes a test.
 //!
-//! The real RAV4 minute through separate processes (two `gpsdr-drive-pub` publishers,
-//! `gpsdrd --record`, `gpsdr sub`) on a private bus, warm-started from a stored
+//! The real RAV4 minute through separate processes (`gpsdr-can --replay`, `gpsdr-gps
+//! --replay`, `gpsdrd --record`, `gpsdr sub`) on a private bus, warm-started from a stored
 //! calibration; then `gpsdr replay` on the recording. Every pose `gpsdr sub` printed
 //! comes back from the replay with the same bytes in every field but the publish time.
 
@@ -11,7 +11,7 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-use common::procs::{TestBus, first_line_containing, gpsdr_exe, kill};
+use common::procs::{TestBus, first_line_containing, gpsdr_exe, kill, sensor_replays};
 use gpsdr_daemon::calibration::{self, CalibrationFile};
 use gpsdr_fusion::Geodetic;
 use gpsdr_fusion::startup::Calibration;
@@ -101,22 +101,8 @@ fn a_recorded_run_replays_to_the_same_poses_bit_for_bit() {
         .stderr(Stdio::inherit())
         .spawn()
         .unwrap();
-    let publisher = Path::new(env!("CARGO_BIN_EXE_gpsdr-drive-pub"));
-    let mut gps = bus
-        .cmd(publisher)
-        .args(["--sensor", "gps"])
-        .arg(&drive)
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    first_line_containing(&mut BufReader::new(gps.stdout.take().unwrap()), "ready");
     // Twice the drive's pace: `gpsdr sub` keeps up on a loaded machine.
-    let mut can = bus
-        .cmd(publisher)
-        .args(["--sensor", "can", "--speed", "2"])
-        .arg(&drive)
-        .spawn()
-        .unwrap();
+    let (mut can, mut gps) = sensor_replays(&bus, &drive, "2");
     assert!(can.wait().unwrap().success(), "CAN publisher");
     let _ = gps.wait();
     kill(daemon.id(), "TERM");

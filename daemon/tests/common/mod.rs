@@ -28,7 +28,7 @@ pub fn replay_poses(dir: &Path) -> (Vec<Pose>, f64) {
     (poses, s.yaw_lsb_dps)
 }
 
-/// The drive's bus messages in publishing order, as `gpsdr-drive-pub` makes them.
+/// The drive's bus messages in publishing order, as the sensor processes publish them.
 pub fn drive_messages(dir: &Path) -> (Vec<Input>, Option<u64>) {
     let folder = DriveFolder::open(dir).unwrap();
     let mut conv = DriveMessages::default();

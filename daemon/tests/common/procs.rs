@@ -2,7 +2,7 @@
 
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, Stdio};
 
 /// One test's bus: its own iceoryx2 prefix and root, and a scratch directory.
 pub struct TestBus {
@@ -46,21 +46,61 @@ impl Drop for TestBus {
     }
 }
 
-/// `gpsdr` from gpsdr-cli, built if this test run did not build it.
-pub fn gpsdr_exe() -> PathBuf {
+/// A binary of another package of the workspace, built (if this test run did not
+/// build it) into the same target directory as gpsdrd.
+pub fn workspace_exe(package: &str, bin: &str) -> PathBuf {
     let debug = PathBuf::from(env!("CARGO_BIN_EXE_gpsdrd"))
         .parent()
         .unwrap()
         .to_path_buf();
-    let exe = debug.join("gpsdr");
+    let exe = debug.join(bin);
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let st = Command::new(cargo)
-        .args(["build", "-q", "-p", "gpsdr-cli", "--bin", "gpsdr"])
+        .args(["build", "-q", "-p", package, "--bin", bin])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .status()
         .unwrap();
-    assert!(st.success() && exe.is_file(), "building gpsdr");
+    assert!(st.success() && exe.is_file(), "building {bin}");
     exe
+}
+
+/// `gpsdr` from gpsdr-cli.
+pub fn gpsdr_exe() -> PathBuf {
+    workspace_exe("gpsdr-cli", "gpsdr")
+}
+
+/// The real sensor processes replaying a drive folder's logs on `bus`:
+/// `gpsdr-can --replay can.log --speed CAN_SPEED` (the pace) and
+/// `gpsdr-gps --replay gps.tnmea --speed 0` (its fixes ahead of the poses, paced by
+/// them). Returns (CAN, GPS); their output is discarded.
+pub fn sensor_replays(bus: &TestBus, drive: &Path, can_speed: &str) -> (Child, Child) {
+    let can_cfg = bus.dir.join("gpsdr-can.toml");
+    std::fs::write(
+        &can_cfg,
+        format!("[can]\nmapping = {:?}\n", drive.join("mapping.toml")),
+    )
+    .unwrap();
+    let can = bus
+        .cmd(&workspace_exe("gpsdr-can", "gpsdr-can"))
+        .arg("--config")
+        .arg(&can_cfg)
+        .arg("--replay")
+        .arg(drive.join("can.log"))
+        .args(["--speed", can_speed])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let gps = bus
+        .cmd(&workspace_exe("gpsdr-gps", "gpsdr-gps"))
+        .arg("--replay")
+        .arg(drive.join("gps.tnmea"))
+        .args(["--speed", "0"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    (can, gps)
 }
 
 /// Reads lines until one contains `what`.

@@ -23,8 +23,8 @@ use gpsdr_replay::{Outage, ReplayOptions, replay};
 /// Then the live run: the same drive through the real system, gpsdr-can and gpsdr-gps
 /// replaying the logs (the GPS log without the outage's sentences) and gpsdrd fusing, as
 /// separate processes on a private iceoryx2 bus, the pose shown as it comes; its error
-/// is compared with the offline motion-aided run's (the same inputs in the same order:
-/// the same poses). Needs gpsdr-gps, gpsdr-can and gpsdrd beside gpsdr (built on the
+/// is compared with the offline motion-aided run's (the receiver's silence is not quite
+/// a software cut: the figures differ by centimetres). Needs gpsdr-gps, gpsdr-can and gpsdrd beside gpsdr (built on the
 /// first run through cargo); `--offline` skips it.
 #[derive(Debug, Args)]
 pub struct DemoArgs {

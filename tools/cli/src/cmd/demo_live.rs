@@ -245,6 +245,9 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
     let mut last_new = Instant::now();
     let mut failure = None;
     let mut stdout = std::io::stdout();
+    // A terminal gets one line, rewritten; a log gets a line every 10 s of the drive.
+    let tty = std::io::IsTerminal::is_terminal(&stdout);
+    let mut next_log_s = 0.0;
     let result = waitset.wait_and_process(|id| {
         if id.has_event_from(&guard) {
             let _ = poses.take_events();
@@ -266,9 +269,12 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
             && let Some(p) = got.last()
         {
             let t = p.header.t_valid_ns as f64 * 1e-9 - t0_s;
-            let _ = write!(
+            let (lead, end) = if tty { ("\r", "") } else { ("", "\n") };
+            if tty || t >= next_log_s {
+                next_log_s = (t / 10.0).floor() * 10.0 + 10.0;
+                let _ = write!(
                 stdout,
-                "\r  t {t:6.1} s  {:10.6} {:11.6}  heading {:6.1} deg  {:5.1} m/s  {:<15} {:<11} {:>6} poses",
+                "{lead}  t {t:6.1} s  {:10.6} {:11.6}  heading {:6.1} deg  {:5.1} m/s  {:<15} {:<11} {:>6} poses",
                 p.lat_deg,
                 p.lon_deg,
                 p.heading_deg,
@@ -277,7 +283,9 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
                 class_name(p.motion_class),
                 got.len()
             );
-            let _ = stdout.flush();
+                let _ = write!(stdout, "{end}");
+                let _ = stdout.flush();
+            }
         }
         let idle = last_new.elapsed();
         if got.len() >= expected
@@ -288,7 +296,9 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
         }
         CallbackProgression::Continue
     });
-    println!();
+    if tty {
+        println!();
+    }
     if let Some(e) = failure {
         return Err(e);
     }

@@ -1,5 +1,5 @@
 //! A live gpsdr on a private iceoryx2 bus, as separate processes: a simulated drive with
-//! a tunnel, `gpsdr-drive-pub` for its GPS and CAN, `gpsdrd`, and `gpsdr sub fusion/pose
+//! a tunnel, `gpsdr-gps --replay` and `gpsdr-can --replay` for its GPS and CAN, `gpsdrd`, and `gpsdr sub fusion/pose
 //! --format json` recording every pose. Shared by the consumer tests (nmea-out with gpsd,
 //! the Python reader).
 #![allow(dead_code)]
@@ -78,20 +78,34 @@ impl Drop for TestBus {
     }
 }
 
-/// `gpsdrd` and `gpsdr-drive-pub` (package gpsdr-daemon), built once per test binary.
-pub fn daemon_exes() -> (PathBuf, PathBuf) {
+/// `gpsdrd`, `gpsdr-gps` and `gpsdr-can`, built once per test binary.
+pub fn daemon_exes() -> (PathBuf, PathBuf, PathBuf) {
     static BUILT: OnceLock<()> = OnceLock::new();
     let dir = Path::new(GPSDR).parent().unwrap().to_path_buf();
     BUILT.get_or_init(|| {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let st = Command::new(cargo)
-            .args(["build", "-q", "-p", "gpsdr-daemon", "--bins"])
+            .args(["build", "-q", "-p", "gpsdr-daemon", "--bin", "gpsdrd"])
+            .args([
+                "-p",
+                "gpsdr-gps",
+                "--bin",
+                "gpsdr-gps",
+                "-p",
+                "gpsdr-can",
+                "--bin",
+                "gpsdr-can",
+            ])
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .status()
             .expect("running cargo build");
-        assert!(st.success(), "building gpsdrd and gpsdr-drive-pub");
+        assert!(st.success(), "building gpsdrd, gpsdr-gps and gpsdr-can");
     });
-    (dir.join("gpsdrd"), dir.join("gpsdr-drive-pub"))
+    (
+        dir.join("gpsdrd"),
+        dir.join("gpsdr-gps"),
+        dir.join("gpsdr-can"),
+    )
 }
 
 /// Reads lines from a child's stream until one contains `what`; returns it. The rest
@@ -180,12 +194,13 @@ impl Drive {
         folder
     }
 
-    /// Starts gpsdrd, the GPS publisher (its first fixes queued), then the CAN publisher
-    /// at `speed` times real time.
+    /// Starts gpsdrd, `gpsdr-can --replay` at `speed` times real time and
+    /// `gpsdr-gps --replay`.
     pub fn start(bus: &TestBus, folder: &Path, speed: &str) -> Drive {
-        let (gpsdrd, drive_pub) = daemon_exes();
+        let (gpsdrd, gps_exe, can_exe) = daemon_exes();
         let cfg = bus.dir.join("gpsdrd.toml");
-        // The Hyundai's yaw rate comes on a 0.01 deg/s grid (ESP12).
+        // The Hyundai's yaw rate comes on a 0.01 deg/s grid (ESP12). Replayed sensors
+        // publish ahead of the drive's clock: exact receive order, as `gpsdr replay`.
         std::fs::write(
             &cfg,
             format!(
@@ -202,20 +217,31 @@ impl Drive {
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        let mut gps = bus
-            .cmd(&drive_pub)
-            .args(["--sensor", "gps"])
-            .arg(folder)
-            .stdout(Stdio::piped())
+        // The real sensor processes replaying the folder's logs: GPS as fast as the
+        // poses take its fixes, CAN at `speed` (the pace).
+        let can_cfg = bus.dir.join("gpsdr-can.toml");
+        std::fs::write(
+            &can_cfg,
+            format!("[can]\nmapping = {:?}\n", folder.join("mapping.toml")),
+        )
+        .unwrap();
+        let can = bus
+            .cmd(&can_exe)
+            .arg("--config")
+            .arg(&can_cfg)
+            .arg("--replay")
+            .arg(folder.join("can.log"))
+            .args(["--speed", speed])
+            .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        wait_for_line(gps.stdout.take().unwrap(), "ready");
-        let can = bus
-            .cmd(&drive_pub)
-            .args(["--sensor", "can", "--speed", speed])
+        let gps = bus
+            .cmd(&gps_exe)
+            .arg("--replay")
+            .arg(folder.join("gps.tnmea"))
+            .args(["--speed", "0"])
             .stdout(Stdio::null())
-            .arg(folder)
             .stderr(Stdio::null())
             .spawn()
             .unwrap();

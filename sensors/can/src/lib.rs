@@ -37,6 +37,7 @@ use gpsdr_fusion::time::{MonoTime, Span};
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gyro::gyro_valid;
 use gpsdr_ipc_types::header::source;
+use gpsdr_ipc_types::notify::Notifier;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
 use gpsdr_ipc_types::wheel::{gear, wheel_valid};
 use gpsdr_ipc_types::{Bus, GyroSampleV1, HeaderV1, WheelSampleV1};
@@ -410,8 +411,12 @@ pub fn run(
         was_open: false,
     };
     info!(interface = %cfg.interface, mapping = %cfg.mapping.display(), "gpsdr-can started");
+    // systemd (Type=notify): the wheel and gyro services exist now; pings from this loop.
+    let mut notifier = Notifier::from_env().context("$NOTIFY_SOCKET")?;
+    notifier.ready(&format!("reading {}", cfg.interface));
 
     while !stop.load(Ordering::Relaxed) {
+        notifier.main_loop_tick();
         let now = Instant::now();
         if !cfg.status_interval.is_zero() && now >= next_status {
             next_status = now + cfg.status_interval;

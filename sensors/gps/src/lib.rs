@@ -37,6 +37,7 @@ use gpsdr_ipc_types::bus::SeqCounter;
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gps_fix::gps_fix_valid as v;
 use gpsdr_ipc_types::header::source;
+use gpsdr_ipc_types::notify::Notifier;
 use gpsdr_ipc_types::services::GPS_FIX;
 use gpsdr_ipc_types::{Bus, GpsFixV1, HeaderV1, TopicPublisher};
 use tracing::{debug, info, warn};
@@ -264,8 +265,12 @@ pub fn run(
     if let Baud::Fixed(b) = cfg.baud {
         stats.baud = Some(b);
     }
+    // systemd (Type=notify): the fix service exists now; pings from this loop.
+    let mut notifier = Notifier::from_env().context("$NOTIFY_SOCKET")?;
+    notifier.ready(&format!("reading {}", cfg.device.display()));
 
     while !stop.load(Ordering::Relaxed) {
+        notifier.main_loop_tick();
         let now = Instant::now();
         if !cfg.status_interval.is_zero() && now >= next_status {
             next_status = now + cfg.status_interval;

@@ -1,0 +1,172 @@
+//! A sensor process SIGKILLed and started again 100 times while the drive goes on
+//! (`gpsdr-can --replay` of the RAV4 minute at its own pace, `gpsdrd`, `gpsdr sub`, a
+//! private bus): the pose stream never stops, and iceoryx2's files in /dev/shm and in
+//! the bus's root do not pile up. The killed process is `gpsdr-gps --replay`, which
+//! starts its log again each time (its fixes jump back in time, which the core must
+//! survive too).
+
+mod common;
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::Stdio;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use common::procs::{TestBus, first_line_containing, gpsdr_exe, kill, workspace_exe};
+
+fn count_files(bus: &TestBus) -> (usize, usize) {
+    let shm = std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.flatten()
+                .filter(|e| e.file_name().to_string_lossy().starts_with(&bus.prefix))
+                .count()
+        })
+        .unwrap_or(0);
+    fn walk(p: &Path) -> usize {
+        std::fs::read_dir(p)
+            .map(|d| {
+                d.flatten()
+                    .map(|e| {
+                        let p = e.path();
+                        if p.is_dir() { walk(&p) } else { 1 }
+                    })
+                    .sum()
+            })
+            .unwrap_or(0)
+    }
+    (shm, walk(&bus.root))
+}
+
+#[test]
+fn a_hundred_sigkills_of_the_gps_reader_leave_the_poses_going_and_no_files_behind() {
+    let drive = common::rav4();
+    let bus = TestBus::new("killloop");
+    let cfg = bus.dir.join("gpsdrd.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "[vehicle]\nid = \"rav4\"\nmapping = {:?}\n[calibration]\npath = \"\"\n",
+            drive.join("mapping.toml")
+        ),
+    )
+    .unwrap();
+    let mut sub = bus
+        .cmd(&gpsdr_exe())
+        .args([
+            "sub",
+            "fusion/pose",
+            "--format",
+            "csv",
+            "--timeout-s",
+            "300",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    first_line_containing(
+        &mut BufReader::new(sub.stderr.take().unwrap()),
+        "waiting on",
+    );
+    let (tx, rx) = mpsc::channel::<Instant>();
+    let out = BufReader::new(sub.stdout.take().unwrap());
+    std::thread::spawn(move || {
+        for l in out.lines() {
+            if l.is_err() || tx.send(Instant::now()).is_err() {
+                break;
+            }
+        }
+    });
+    let mut daemon = bus
+        .cmd(Path::new(env!("CARGO_BIN_EXE_gpsdrd")))
+        .arg("--config")
+        .arg(&cfg)
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let can_cfg = bus.dir.join("gpsdr-can.toml");
+    std::fs::write(
+        &can_cfg,
+        format!("[can]\nmapping = {:?}\n", drive.join("mapping.toml")),
+    )
+    .unwrap();
+    let mut can = bus
+        .cmd(&workspace_exe("gpsdr-can", "gpsdr-can"))
+        .arg("--config")
+        .arg(&can_cfg)
+        .arg("--replay")
+        .arg(drive.join("can.log"))
+        .args(["--speed", "1"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let gps_exe = workspace_exe("gpsdr-gps", "gpsdr-gps");
+    let start_gps = || {
+        bus.cmd(&gps_exe)
+            .arg("--replay")
+            .arg(drive.join("gps.tnmea"))
+            .args(["--speed", "1"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    // The first poses, and the bus's files with every process up once.
+    let mut poses: Vec<Instant> = vec![rx.recv_timeout(Duration::from_secs(30)).expect("poses")];
+    let mut gps = start_gps();
+    std::thread::sleep(Duration::from_millis(500));
+    let files_at_start = count_files(&bus);
+    let kills = 100;
+    let t_kills = Instant::now();
+    for i in 0..kills {
+        // 150 to 450 ms alive: sometimes mid-fix, sometimes before its first.
+        std::thread::sleep(Duration::from_millis(150 + (i * 37) % 300));
+        kill(gps.id(), "KILL");
+        let _ = gps.wait();
+        gps = start_gps();
+        poses.extend(rx.try_iter());
+    }
+    let kill_s = t_kills.elapsed().as_secs_f64();
+    std::thread::sleep(Duration::from_millis(500));
+    let files_after = count_files(&bus);
+    kill(gps.id(), "TERM");
+    let _ = gps.wait();
+    kill(can.id(), "TERM");
+    let _ = can.wait();
+    poses.extend(rx.try_iter());
+    kill(daemon.id(), "TERM");
+    let daemon_ok = daemon.wait().unwrap().success();
+    let _ = sub.kill();
+    let _ = sub.wait();
+
+    let in_kills: Vec<&Instant> = poses
+        .iter()
+        .filter(|t| **t >= t_kills && t.duration_since(t_kills).as_secs_f64() <= kill_s)
+        .collect();
+    let max_gap = in_kills
+        .windows(2)
+        .map(|w| w[1].duration_since(*w[0]).as_secs_f64())
+        .fold(0.0f64, f64::max);
+    println!(
+        "{kills} SIGKILLs of gpsdr-gps in {kill_s:.1} s: {} poses meanwhile (the drive's rate is 83 Hz), \
+         largest gap between poses {:.0} ms; iceoryx2 files (/dev/shm, root) with all up {files_at_start:?}, \
+         after the kills {files_after:?}",
+        in_kills.len(),
+        max_gap * 1e3
+    );
+    assert!(daemon_ok, "gpsdrd exits cleanly afterwards");
+    assert!(
+        in_kills.len() as f64 >= 0.8 * 83.0 * kill_s,
+        "the pose stream kept its rate: {} poses in {kill_s:.1} s",
+        in_kills.len()
+    );
+    assert!(max_gap < 0.5, "the pose stream paused for {max_gap:.3} s");
+    // A leak would leave files per kill (100); the last killed nodes may still await
+    // iceoryx2's dead-node cleanup (a few).
+    assert!(
+        files_after.0 <= files_at_start.0 + 10 && files_after.1 <= files_at_start.1 + 10,
+        "files pile up: {files_at_start:?} -> {files_after:?}"
+    );
+}

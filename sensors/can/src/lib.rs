@@ -109,6 +109,29 @@ pub fn realtime_now_ns() -> i64 {
     ts.tv_sec * 1_000_000_000 + ts.tv_nsec
 }
 
+/// `CLOCK_REALTIME` and `CLOCK_MONOTONIC` read as one instant: the pair whose two
+/// monotonic reads bracket the realtime read most tightly (of four tries). A process
+/// preempted between two clock reads (a loaded head unit, an emulated VM) would
+/// otherwise shift a frame's receive time by the preemption.
+pub fn clock_pair() -> (i64, MonoTime) {
+    let mut best: Option<(i64, i64, MonoTime)> = None;
+    for _ in 0..4 {
+        let m1 = monotonic_now();
+        let rt = realtime_now_ns();
+        let m2 = monotonic_now();
+        let gap = (m2 - m1).as_ns();
+        let mid = m1 + Span::from_ns(gap / 2);
+        if best.is_none_or(|b| gap < b.0) {
+            best = Some((gap, rt, mid));
+        }
+        if gap < 100_000 {
+            break;
+        }
+    }
+    let (_, rt, mono) = best.expect("four tries");
+    (rt, mono)
+}
+
 /// Counters since start, logged as `key=value` pairs.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Counts {
@@ -330,6 +353,9 @@ pub(crate) fn span(d: Duration) -> Span {
 
 struct Open {
     sock: CanSocket,
+    /// The last receive time published: frames come in the kernel's order, so their
+    /// receive times never go back (a remaining clock-read error is clamped away).
+    last_rx: Option<MonoTime>,
     frames_since_open: u64,
     last_drops: Option<u32>,
     backoff: Duration,
@@ -451,6 +477,7 @@ pub fn run(
                         }
                         iface = Iface::Open(Box::new(Open {
                             sock,
+                            last_rx: None,
                             frames_since_open: 0,
                             last_drops: None,
                             backoff: *backoff,
@@ -574,12 +601,10 @@ fn drain_frames(
             }
             Rx::Frame(f) => f,
         };
-        let (t_rx, src) = receive_time(
-            f.stamp_realtime_ns,
-            realtime_now_ns(),
-            monotonic_now(),
-            max_age,
-        );
+        let (now_rt, now_mono) = clock_pair();
+        let (t_rx, src) = receive_time(f.stamp_realtime_ns, now_rt, now_mono, max_age);
+        let t_rx = o.last_rx.map_or(t_rx, |last| t_rx.max(last));
+        o.last_rx = Some(t_rx);
         match src {
             StampSource::Kernel => c.stamps_kernel += 1,
             StampSource::AcrossClockStep => c.stamps_across_step += 1,

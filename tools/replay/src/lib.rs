@@ -3,7 +3,8 @@
 //! [`replay()`] reads a drive folder (docs/FORMATS.md) through `gpsdr-decode`, exactly
 //! as the live sensors decode their bytes, turns the decoded samples into the core's
 //! inputs ([`adapter`]), feeds them to `gpsdr_fusion::Navigator` in receive order, and
-//! hands every pose to the caller. [`eval`] compares poses with the drive's truth.
+//! hands every pose to the caller. [`eval`] compares poses with the drive's truth;
+//! [`wheel_yaw_check`] measures a car's rear-wheel yaw rate against its gyro.
 //! Deterministic: the same folder gives the same poses, bit for bit.
 #![forbid(unsafe_code)]
 
@@ -12,5 +13,6 @@ pub mod eval;
 pub mod pose_out;
 pub mod replay;
 pub mod report;
+pub mod wheel_yaw_check;
 
 pub use replay::{Outage, ReplayError, ReplayOptions, ReplaySummary, replay};

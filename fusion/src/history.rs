@@ -18,6 +18,10 @@ pub struct HistoryEntry {
     /// take it over an interval with the *current* model (`SF (integral V - V_bias T)`),
     /// so a correction made inside the interval cannot leak into the next measurement.
     pub raw_int: f64,
+    /// Integral of the square of the yaw rate under the *nominal* model since start,
+    /// (deg/s)^2 x s: with `raw_int` it gives the classifier the mean and standard
+    /// deviation of the rate over exactly a filter measurement's interval.
+    pub rate_sq_int: f64,
     /// Integral of the rear wheels' yaw rate since start, deg (counter-clockwise).
     pub wheel_yaw_deg: f64,
     /// Integral of the odometer's raw quantity: pulses, or raw wheel speed x s.
@@ -100,6 +104,7 @@ impl History {
             t,
             gyro_yaw_deg: lerp(a.gyro_yaw_deg, b.gyro_yaw_deg),
             raw_int: lerp(a.raw_int, b.raw_int),
+            rate_sq_int: lerp(a.rate_sq_int, b.rate_sq_int),
             wheel_yaw_deg: lerp(a.wheel_yaw_deg, b.wheel_yaw_deg),
             odo_raw: lerp(a.odo_raw, b.odo_raw),
             distance_m: lerp(a.distance_m, b.distance_m),

@@ -92,6 +92,7 @@ pub struct Navigator {
     // Integrals since start.
     gyro_yaw_deg: f64,
     raw_int: f64,
+    rate_sq_int: f64,
     wheel_yaw_deg: f64,
     last_wheels: Option<(MonoTime, f64)>,
     odo_raw: f64,
@@ -104,6 +105,8 @@ pub struct Navigator {
     last_fix_received: Option<MonoTime>,
     last_valid_fix: Option<MonoTime>,
     prev_fix: Option<FixRef>,
+    /// The fix before `prev_fix`: where the window before the last one started.
+    prev_prev_fix: Option<FixRef>,
     turn: Option<TurnAccum>,
     altitude_m: Option<f64>,
     utc_offset_ns: Option<i64>,
@@ -192,6 +195,7 @@ impl Navigator {
             motion_class: MotionClass::GpsBlocked,
             gyro_yaw_deg: 0.0,
             raw_int: 0.0,
+            rate_sq_int: 0.0,
             wheel_yaw_deg: 0.0,
             last_wheels: None,
             odo_raw: 0.0,
@@ -204,6 +208,7 @@ impl Navigator {
             last_fix_received: None,
             last_valid_fix: None,
             prev_fix: None,
+            prev_prev_fix: None,
             turn: None,
             altitude_m: None,
             utc_offset_ns: None,
@@ -336,6 +341,7 @@ impl Navigator {
             if dt > 0.0 {
                 self.gyro_yaw_deg += rate * dt;
                 self.raw_int += s.raw * dt;
+                self.rate_sq_int += self.cfg.gyro.model.rate_dps(s.raw).powi(2) * dt;
                 let turn_deg = -rate * dt;
                 let dist = std::mem::take(&mut self.pending_distance_m);
                 if let Some(track) = self.track.as_mut() {
@@ -394,6 +400,7 @@ impl Navigator {
         self.heading_filter.p[(0, 0)] += (dt * self.cfg.gates.gyro_gap_rate_sigma_dps).powi(2);
         // The raw integral holds the model's zero rate over the gap.
         self.raw_int += self.gyro.bias_units * dt;
+        self.rate_sq_int += self.cfg.gyro.model.rate_dps(self.gyro.bias_units).powi(2) * dt;
         let dist = std::mem::take(&mut self.pending_distance_m);
         if let Some(track) = self.track.as_mut() {
             let h = track.heading_deg;
@@ -616,6 +623,7 @@ impl Navigator {
             self.position_update(&fix);
             self.velocity_update(&fref);
         }
+        self.prev_prev_fix = self.prev_fix;
         self.prev_fix = Some(fref);
     }
 
@@ -648,6 +656,7 @@ impl Navigator {
             t,
             gyro_yaw_deg: self.gyro_yaw_deg,
             raw_int: self.raw_int,
+            rate_sq_int: self.rate_sq_int,
             wheel_yaw_deg: self.wheel_yaw_deg,
             odo_raw: self.odo_raw,
             distance_m: self.distance_m,

@@ -300,3 +300,47 @@ fn covariances_stay_symmetric_positive_semi_definite() {
         }
     }
 }
+
+/// A window closed by a fix ends at the fix's time of validity, but is closed when the
+/// fix arrives (here 0.7 s later, as from a 4800 baud NMEA receiver). Its class must be
+/// decided on the same interval as its measurement: classified from the samples
+/// received since the last close, the window after each corner looked straight while
+/// its interval still held the corner's end, and the zero-rate update took degrees of
+/// turning for gyro error (NIS in the hundreds; docs/fusion.md, "Windows and time").
+#[test]
+fn a_late_fix_never_makes_a_corners_end_a_zero_rate_update() {
+    let mut legs = vec![ramp(5.0, 0.0, 7.0), leg(20.0, 7.0, 0.0)];
+    for i in 0..8 {
+        // 90 deg corners ending half-way between two fixes.
+        let turn = if i % 2 == 0 { 20.0 } else { -20.0 };
+        legs.push(leg(4.5, 7.0, turn));
+        legs.push(leg(12.0, 7.0, 0.0));
+    }
+    let s = Sensors {
+        gyro_bias_dps: 0.2,
+        gps_latency_s: 0.7,
+        ..Sensors::default()
+    };
+    let drive = simulate(&legs, 30.0, &s, 7);
+    let poses = run(&mut nav(0.01), &drive);
+    let straight: Vec<f64> = poses
+        .iter()
+        .flat_map(|p| p.updates.iter())
+        .filter(|u| u.kind == gpsdr_fusion::pose::UpdateKind::ZeroRateStraight)
+        .map(|u| u.innovation.nis)
+        .collect();
+    let worst = straight.iter().fold(0.0f64, |a, &b| a.max(b));
+    let last = poses.last().unwrap();
+    println!(
+        "{} straight updates, largest NIS {worst:.1}; bias {:.4} deg/s (true 0.2)",
+        straight.len(),
+        last.gyro_bias_dps
+    );
+    assert!(straight.len() > 50, "{}", straight.len());
+    assert!(worst < 15.0, "a straight window held a turn: NIS {worst}");
+    assert!(
+        (last.gyro_bias_dps - 0.2).abs() < 0.01,
+        "{}",
+        last.gyro_bias_dps
+    );
+}

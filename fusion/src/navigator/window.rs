@@ -25,12 +25,28 @@ impl Navigator {
         let Some(t_start) = self.window_start else {
             return;
         };
-        let w = self.window.finish(t_end);
+        let mut w = self.window.finish(t_end);
         self.window_start = Some(t_end);
         let (Some(a), Some(b)) = (self.history.at(t_start), self.history.at(t_end)) else {
             return;
         };
         let dt = (t_end - t_start).as_secs_f64();
+        // The yaw-rate statistics the class is decided on are those of exactly the
+        // interval the measurement will use. The accumulator holds the samples
+        // *received* since the last close; a window closed by a fix ends at its time of
+        // validity but is closed when the fix arrives, up to 0.75 s later (receiver
+        // latency and a 4800 baud NMEA epoch), so its samples were the interval's shifted
+        // by that much: at a corner's end the samples said straight while the interval
+        // still held the corner's tail, and the zero-rate update took 3 to 10 deg of
+        // turning for gyro error (docs/ACCURACY.md, the garage's loop closure).
+        if dt > 0.0 && w.gyro_samples > 0 {
+            let nominal = self.cfg.gyro.model;
+            let mean =
+                nominal.sf_dps_per_unit * ((b.raw_int - a.raw_int) / dt - nominal.bias_units);
+            let var = (b.rate_sq_int - a.rate_sq_int) / dt - mean * mean;
+            w.yaw_rate_mean_dps = mean;
+            w.yaw_rate_std_dps = var.max(0.0).sqrt();
+        }
         // With the current model over the whole interval (see HistoryEntry::raw_int).
         let i_v = (b.raw_int - a.raw_int) - self.gyro.bias_units * dt;
         let gyro_dtheta = self.gyro.sf_dps_per_unit * i_v;
@@ -136,12 +152,35 @@ impl Navigator {
                             t.last_sigma_deg = f.course_sigma_deg;
                         }
                         None => {
-                            self.turn = Some(TurnAccum {
-                                t_start: prev.t_valid.max(t_start),
-                                gps_dtheta_deg: step,
-                                start_sigma_deg: prev.course_sigma_deg,
-                                last_sigma_deg: f.course_sigma_deg,
-                            })
+                            // The turn began inside the window before this one (its
+                            // mean stayed under the turn threshold): start at that
+                            // window's start where its course is usable, where the yaw
+                            // rate is still low, as the end is extended past the turn, so
+                            // receiver smoothing lag and lever arm cancel at both ends.
+                            // Started at `prev`, already in the turn, the course lag of
+                            // the onset went into the scale (simulator garage, tuning
+                            // seeds: 1.0 % mean scale error at the ramp against 0.7 %).
+                            let lead = self.prev_prev_fix.filter(|pp| {
+                                pp.usable_course
+                                    && pp.t_valid < prev.t_valid
+                                    && (prev.t_valid - pp.t_valid).as_secs_f64() < 2.5
+                                    && self.history.covers(pp.t_valid)
+                            });
+                            self.turn =
+                                Some(match lead.and_then(|pp| pp.course_deg.map(|c| (pp, c))) {
+                                    Some((pp, cpp)) => TurnAccum {
+                                        t_start: pp.t_valid,
+                                        gps_dtheta_deg: step - heading_diff_deg(c0, cpp),
+                                        start_sigma_deg: pp.course_sigma_deg,
+                                        last_sigma_deg: f.course_sigma_deg,
+                                    },
+                                    None => TurnAccum {
+                                        t_start: prev.t_valid.max(t_start),
+                                        gps_dtheta_deg: step,
+                                        start_sigma_deg: prev.course_sigma_deg,
+                                        last_sigma_deg: f.course_sigma_deg,
+                                    },
+                                })
                         }
                     }
                 }

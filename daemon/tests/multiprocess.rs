@@ -157,7 +157,7 @@ fn separate_processes_give_the_poses_of_gpsdr_replay_bit_for_bit() {
 /// overflowed `gpsdr sub`'s 64-pose queue. `gpsdr_pace::SpeedClock` restarts its
 /// schedule after a hold-up instead (`MAX_LAG`).
 #[test]
-fn a_killed_gps_publisher_leaves_the_poses_going_in_dead_reckoning() {
+fn a_killed_gps_reader_leaves_the_poses_going_in_dead_reckoning_and_they_recover_when_it_returns() {
     let (replay, lsb) = common::replay_poses(&common::rav4());
     let bus = TestBus::new("gpskill");
     // At the drive's pace, as above.
@@ -165,31 +165,76 @@ fn a_killed_gps_publisher_leaves_the_poses_going_in_dead_reckoning() {
     let mut got = Vec::new();
     let mut killed_at = None;
     let mut line = String::new();
+    let mut restarted_at = None;
     while p.sub_out.read_line(&mut line).unwrap() > 0 {
         got.push(pose_from_json(&line));
         line.clear();
         if got.len() == 1_500 {
             p.gps.kill().unwrap(); // SIGKILL
+            let _ = p.gps.wait();
             killed_at = Some(got.len());
+        }
+        if got.len() == 3_000 {
+            // The receiver comes back: a new gpsdr-gps, its log from a second ahead on.
+            let t_s = got[got.len() - 1].header.t_valid_ns as f64 * 1e-9 + 1.0;
+            let tail = bus.dir.join("gps-tail.tnmea");
+            let log = std::fs::read_to_string(common::rav4().join("gps.tnmea")).unwrap();
+            let kept: Vec<&str> = log
+                .lines()
+                .filter(|l| {
+                    l.starts_with('#')
+                        || l.strip_prefix('(')
+                            .and_then(|r| r.split(')').next())
+                            .and_then(|x| x.parse::<f64>().ok())
+                            .is_some_and(|x| x > t_s)
+                })
+                .collect();
+            std::fs::write(&tail, kept.join("\n") + "\n").unwrap();
+            p.gps = bus
+                .cmd(&common::procs::workspace_exe("gpsdr-gps", "gpsdr-gps"))
+                .arg("--replay")
+                .arg(&tail)
+                .args(["--speed", "0"])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap();
+            restarted_at = Some(got.len());
         }
     }
     let killed_at = killed_at.expect("the drive is longer than 1,500 poses");
+    let restarted_at = restarted_at.expect("the drive is longer than 3,000 poses");
     stop(p);
     assert_eq!(
         got.len(),
         replay.len(),
         "one pose per gyro sample, GPS or not"
     );
-    let after = &got[killed_at + 1_000..];
+    let without = &got[killed_at + 1_000..restarted_at];
     assert!(
-        after.iter().all(|q| q.flags & pose_flags::GPS_SILENT != 0),
+        without
+            .iter()
+            .all(|q| q.flags & pose_flags::GPS_SILENT != 0),
         "GPS silent is flagged"
     );
     assert!(
-        after[after.len() - 1].fusion_mode == fusion_mode::DR_ONLY,
-        "dead reckoning at the end: mode {}",
-        after[after.len() - 1].fusion_mode
+        without[without.len() - 1].fusion_mode == fusion_mode::DR_ONLY,
+        "dead reckoning while it is gone: mode {}",
+        without[without.len() - 1].fusion_mode
     );
+    // Back with GPS once the receiver returned.
+    let back = got[restarted_at..]
+        .iter()
+        .position(|q| q.fusion_mode == fusion_mode::GPS_DR && q.flags & pose_flags::GPS_SILENT == 0)
+        .expect("GPS+DR again after the receiver returned");
+    println!(
+        "GPS reader killed at pose {killed_at}, back at pose {restarted_at}: GPS+DR again {back} poses \
+         ({:.1} s of drive) later",
+        (got[restarted_at + back].header.t_valid_ns - got[restarted_at].header.t_valid_ns) as f64
+            * 1e-9
+    );
+    let last = &got[got.len() - 1];
+    assert_eq!(last.fusion_mode, fusion_mode::GPS_DR, "GPS+DR at the end");
     // Before the kill, with GPS, the same poses as replay.
     let expected: Vec<PoseV1> = replay[..killed_at / 2]
         .iter()

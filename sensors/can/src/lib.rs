@@ -51,13 +51,13 @@ use rx::{Rx, RxFrame};
 
 /// Loads a mapping and the DBC it names (relative to the mapping file).
 pub fn load_mapping(path: &Path) -> anyhow::Result<CarMapping> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    use gpsdr_decode::trusted_file::{MAX_CONFIG_BYTES, MAX_DBC_BYTES, read_to_string};
+    let text = read_to_string(path, MAX_CONFIG_BYTES)?;
     let cfg: MappingConfig =
         toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
     let dbc_path = path.parent().unwrap_or(Path::new(".")).join(&cfg.dbc);
-    let dbc = std::fs::read_to_string(&dbc_path)
-        .with_context(|| format!("reading the DBC {}", dbc_path.display()))?;
+    let dbc = read_to_string(&dbc_path, MAX_DBC_BYTES)
+        .with_context(|| format!("the DBC named by {}", path.display()))?;
     CarMapping::load(&text, &dbc).with_context(|| format!("resolving {}", path.display()))
 }
 
@@ -634,8 +634,10 @@ fn drain_frames(
 pub fn load_config(path: Option<&Path>) -> anyhow::Result<Config> {
     match path {
         Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let text = gpsdr_decode::trusted_file::read_to_string(
+                p,
+                gpsdr_decode::trusted_file::MAX_CONFIG_BYTES,
+            )?;
             let base = p.parent().unwrap_or(Path::new("."));
             Config::from_toml(&text, base).with_context(|| format!("{}", p.display()))
         }

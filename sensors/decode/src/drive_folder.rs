@@ -57,6 +57,9 @@ pub enum DriveError {
         #[source]
         source: MappingError,
     },
+    /// A mapping or DBC too large or writable by every user (`crate::trusted_file`).
+    #[error(transparent)]
+    Untrusted(#[from] crate::trusted_file::TrustedFileError),
     #[error("{0} has neither gps.tnmea nor gps.nmea")]
     NoGps(PathBuf),
     #[error(
@@ -216,14 +219,14 @@ fn open_buf(path: &Path) -> Result<BufReader<File>, DriveError> {
 
 /// Loads a `mapping.toml` and the DBC it names (relative to the mapping file).
 pub fn load_mapping(path: &Path) -> Result<CarMapping, DriveError> {
-    let text = read(path)?;
+    let text = crate::trusted_file::read_to_string(path, crate::trusted_file::MAX_CONFIG_BYTES)?;
     let cfg: crate::can_mapping::MappingConfig =
         toml::from_str(&text).map_err(|e| DriveError::Mapping {
             path: path.into(),
             source: MappingError::Toml(e),
         })?;
     let dbc_path = path.parent().unwrap_or(Path::new(".")).join(&cfg.dbc);
-    let dbc = read(&dbc_path)?;
+    let dbc = crate::trusted_file::read_to_string(&dbc_path, crate::trusted_file::MAX_DBC_BYTES)?;
     CarMapping::load(&text, &dbc).map_err(|source| DriveError::Mapping {
         path: path.into(),
         source,

@@ -497,8 +497,10 @@ impl Device {
 pub fn load_config(path: Option<&Path>) -> anyhow::Result<Config> {
     match path {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| anyhow::anyhow!("reading {}: {e}", p.display()))?;
+            let text = gpsdr_decode::trusted_file::read_to_string(
+                p,
+                gpsdr_decode::trusted_file::MAX_CONFIG_BYTES,
+            )?;
             Config::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
         }
         None => Config::from_toml(""),

@@ -12,7 +12,7 @@ use std::process::Stdio;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use common::procs::{TestBus, first_line_containing, gpsdr_exe, kill, sensor_replays};
+use common::procs::{TestBus, kill, pose_sub, sensor_replays};
 
 fn t_valid_ns(line: &str) -> i64 {
     let v: serde_json::Value = serde_json::from_str(line).unwrap();
@@ -36,24 +36,7 @@ fn subscribers_carry_on_across_a_daemon_sigkill_and_restart() {
         ),
     )
     .unwrap();
-    let mut sub = bus
-        .cmd(&gpsdr_exe())
-        .args([
-            "sub",
-            "fusion/pose",
-            "--format",
-            "json",
-            "--timeout-s",
-            "300",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    first_line_containing(
-        &mut BufReader::new(sub.stderr.take().unwrap()),
-        "waiting on",
-    );
+    let mut sub = pose_sub(&bus, "json", None);
     let (tx, rx) = mpsc::channel::<(Instant, String)>();
     let out = BufReader::new(sub.stdout.take().unwrap());
     std::thread::spawn(move || {

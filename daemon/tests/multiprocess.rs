@@ -13,7 +13,7 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Child, ChildStdout, Stdio};
 
-use common::procs::{TestBus, first_line_containing, gpsdr_exe, kill, sensor_replays};
+use common::procs::{TestBus, gps_replay, kill, pose_sub, sensor_replays};
 
 use gpsdr_ipc_types::PoseV1;
 use gpsdr_ipc_types::pose::{fusion_mode, pose_flags};
@@ -75,26 +75,7 @@ fn start(bus: &TestBus, n: usize, lsb: f64, can_speed: &str) -> Pipeline {
         ),
     )
     .unwrap();
-    let mut sub = bus
-        .cmd(&gpsdr_exe())
-        .args([
-            "sub",
-            "fusion/pose",
-            "--format",
-            "json",
-            "--timeout-s",
-            "300",
-            "-n",
-        ])
-        .arg(n.to_string())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    first_line_containing(
-        &mut BufReader::new(sub.stderr.take().unwrap()),
-        "waiting on",
-    );
+    let mut sub = pose_sub(bus, "json", Some(n));
     let sub_out = BufReader::new(sub.stdout.take().unwrap());
     let daemon = bus
         .cmd(Path::new(env!("CARGO_BIN_EXE_gpsdrd")))
@@ -190,15 +171,7 @@ fn a_killed_gps_reader_leaves_the_poses_going_in_dead_reckoning_and_they_recover
                 })
                 .collect();
             std::fs::write(&tail, kept.join("\n") + "\n").unwrap();
-            p.gps = bus
-                .cmd(&common::procs::workspace_exe("gpsdr-gps", "gpsdr-gps"))
-                .arg("--replay")
-                .arg(&tail)
-                .args(["--speed", "0"])
-                .stdout(Stdio::null())
-                .stderr(Stdio::null())
-                .spawn()
-                .unwrap();
+            p.gps = gps_replay(&bus, &tail, "0");
             restarted_at = Some(got.len());
         }
     }

@@ -11,7 +11,7 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-use common::procs::{TestBus, first_line_containing, gpsdr_exe, kill, sensor_replays};
+use common::procs::{TestBus, gpsdr_exe, kill, pose_sub, sensor_replays};
 use gpsdr_daemon::calibration::{self, CalibrationFile};
 use gpsdr_fusion::Geodetic;
 use gpsdr_fusion::startup::Calibration;
@@ -68,26 +68,7 @@ fn a_recorded_run_replays_to_the_same_poses_bit_for_bit() {
     .unwrap();
     let rec = bus.dir.join("rec");
 
-    let mut sub = bus
-        .cmd(&gpsdr_exe())
-        .args([
-            "sub",
-            "fusion/pose",
-            "--format",
-            "json",
-            "--timeout-s",
-            "300",
-        ])
-        .arg("-n")
-        .arg(poses.len().to_string())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    first_line_containing(
-        &mut BufReader::new(sub.stderr.take().unwrap()),
-        "waiting on",
-    );
+    let mut sub = pose_sub(&bus, "json", Some(poses.len()));
     // Read as it comes: a full pipe would stall `gpsdr sub` and overflow its buffer.
     let sub_out = BufReader::new(sub.stdout.take().unwrap());
     let reader =

@@ -13,7 +13,7 @@ use std::process::Stdio;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use common::procs::{TestBus, first_line_containing, gpsdr_exe, kill, workspace_exe};
+use common::procs::{TestBus, can_replay, gps_replay, kill, pose_sub};
 
 fn count_files(bus: &TestBus) -> (usize, usize) {
     let shm = std::fs::read_dir("/dev/shm")
@@ -51,24 +51,7 @@ fn a_hundred_sigkills_of_the_gps_reader_leave_the_poses_going_and_no_files_behin
         ),
     )
     .unwrap();
-    let mut sub = bus
-        .cmd(&gpsdr_exe())
-        .args([
-            "sub",
-            "fusion/pose",
-            "--format",
-            "csv",
-            "--timeout-s",
-            "300",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    first_line_containing(
-        &mut BufReader::new(sub.stderr.take().unwrap()),
-        "waiting on",
-    );
+    let mut sub = pose_sub(&bus, "csv", None);
     let (tx, rx) = mpsc::channel::<Instant>();
     let out = BufReader::new(sub.stdout.take().unwrap());
     std::thread::spawn(move || {
@@ -85,34 +68,8 @@ fn a_hundred_sigkills_of_the_gps_reader_leave_the_poses_going_and_no_files_behin
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let can_cfg = bus.dir.join("gpsdr-can.toml");
-    std::fs::write(
-        &can_cfg,
-        format!("[can]\nmapping = {:?}\n", drive.join("mapping.toml")),
-    )
-    .unwrap();
-    let mut can = bus
-        .cmd(&workspace_exe("gpsdr-can", "gpsdr-can"))
-        .arg("--config")
-        .arg(&can_cfg)
-        .arg("--replay")
-        .arg(drive.join("can.log"))
-        .args(["--speed", "1"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let gps_exe = workspace_exe("gpsdr-gps", "gpsdr-gps");
-    let start_gps = || {
-        bus.cmd(&gps_exe)
-            .arg("--replay")
-            .arg(drive.join("gps.tnmea"))
-            .args(["--speed", "1"])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap()
-    };
+    let mut can = can_replay(&bus, &drive, "1");
+    let start_gps = || gps_replay(&bus, &drive.join("gps.tnmea"), "1");
     // The first poses, and the bus's files with every process up once.
     let mut poses: Vec<Instant> = vec![rx.recv_timeout(Duration::from_secs(30)).expect("poses")];
     let mut gps = start_gps();

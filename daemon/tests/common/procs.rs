@@ -69,38 +69,72 @@ pub fn gpsdr_exe() -> PathBuf {
     workspace_exe("gpsdr-cli", "gpsdr")
 }
 
-/// The real sensor processes replaying a drive folder's logs on `bus`:
-/// `gpsdr-can --replay can.log --speed CAN_SPEED` (the pace) and
-/// `gpsdr-gps --replay gps.tnmea --speed 0` (its fixes ahead of the poses, paced by
-/// them). Returns (CAN, GPS); their output is discarded.
-pub fn sensor_replays(bus: &TestBus, drive: &Path, can_speed: &str) -> (Child, Child) {
+/// `gpsdr-can --replay LOG --speed SPEED` on `bus` with the drive's mapping (the pace of
+/// a replayed drive); its output discarded.
+pub fn can_replay(bus: &TestBus, drive: &Path, speed: &str) -> Child {
     let can_cfg = bus.dir.join("gpsdr-can.toml");
     std::fs::write(
         &can_cfg,
         format!("[can]\nmapping = {:?}\n", drive.join("mapping.toml")),
     )
     .unwrap();
-    let can = bus
-        .cmd(&workspace_exe("gpsdr-can", "gpsdr-can"))
+    bus.cmd(&workspace_exe("gpsdr-can", "gpsdr-can"))
         .arg("--config")
         .arg(&can_cfg)
         .arg("--replay")
         .arg(drive.join("can.log"))
-        .args(["--speed", can_speed])
+        .args(["--speed", speed])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
-        .unwrap();
-    let gps = bus
-        .cmd(&workspace_exe("gpsdr-gps", "gpsdr-gps"))
+        .unwrap()
+}
+
+/// `gpsdr-gps --replay LOG --speed SPEED` on `bus` (speed 0: its fixes ahead of the
+/// poses, paced by them); its output discarded.
+pub fn gps_replay(bus: &TestBus, log: &Path, speed: &str) -> Child {
+    bus.cmd(&workspace_exe("gpsdr-gps", "gpsdr-gps"))
         .arg("--replay")
-        .arg(drive.join("gps.tnmea"))
-        .args(["--speed", "0"])
+        .arg(log)
+        .args(["--speed", speed])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
+        .unwrap()
+}
+
+/// The real sensor processes replaying a drive folder's logs on `bus`: CAN at
+/// `can_speed` (the pace), GPS at 0. Returns (CAN, GPS).
+pub fn sensor_replays(bus: &TestBus, drive: &Path, can_speed: &str) -> (Child, Child) {
+    let can = can_replay(bus, drive, can_speed);
+    (can, gps_replay(bus, &drive.join("gps.tnmea"), "0"))
+}
+
+/// `gpsdr sub fusion/pose --format FORMAT` on `bus` (300 s at most, `-n N` if given),
+/// returned once it waits on the service; its standard output is piped.
+pub fn pose_sub(bus: &TestBus, format: &str, n: Option<usize>) -> Child {
+    let mut cmd = bus.cmd(&gpsdr_exe());
+    cmd.args([
+        "sub",
+        "fusion/pose",
+        "--format",
+        format,
+        "--timeout-s",
+        "300",
+    ]);
+    if let Some(n) = n {
+        cmd.arg("-n").arg(n.to_string());
+    }
+    let mut sub = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
         .unwrap();
-    (can, gps)
+    first_line_containing(
+        &mut std::io::BufReader::new(sub.stderr.take().unwrap()),
+        "waiting on",
+    );
+    sub
 }
 
 /// Reads lines until one contains `what`.

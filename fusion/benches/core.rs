@@ -1,0 +1,94 @@
+//! The core alone, no IO: a synthetic city drive (stops, turns, a GPS outage; gyro
+//! 100 Hz, odometer 50 Hz, GPS 1 Hz; `tests/synthetic`) fed input by input to a fresh
+//! `Navigator`. Throughput is inputs per second (all three kinds; 2/3 are gyro samples,
+//! each giving a pose). `cargo bench -p gpsdr-fusion --bench core`.
+
+#[path = "../tests/synthetic/mod.rs"]
+mod synthetic;
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
+use gpsdr_fusion::{AidingMode, NavConfig, Navigator, OdometerKind};
+use synthetic::{Drive, Event, Leg, Sensors, leg, ramp, simulate};
+
+/// Ten minutes of town: a block is a stop, a start, a straight, a corner, a straight.
+fn city_legs() -> Vec<Leg> {
+    let mut legs = vec![leg(20.0, 0.0, 0.0)];
+    for i in 0..12 {
+        let turn = if i % 2 == 0 { 9.0 } else { -9.0 };
+        legs.extend([
+            ramp(6.0, 0.0, 12.0),
+            leg(15.0, 12.0, 0.0),
+            ramp(3.0, 12.0, 7.0),
+            leg(10.0, 7.0, turn),
+            ramp(3.0, 7.0, 12.0),
+            leg(8.0, 12.0, 0.0),
+            ramp(5.0, 12.0, 0.0),
+            leg(5.0, 0.0, 0.0),
+        ]);
+    }
+    legs
+}
+
+fn drive() -> Drive {
+    let s = Sensors {
+        gyro_bias_dps: 0.3,
+        gyro_sf_err: 0.02,
+        gyro_lsb_dps: 0.01,
+        // A tunnel: 60 s without GPS.
+        outages: vec![(300.0, 360.0)],
+        ..Sensors::default()
+    };
+    simulate(&city_legs(), 45.0, &s, 7)
+}
+
+fn navigator(mode: AidingMode) -> Navigator {
+    let mut cfg = NavConfig::can_yaw_rate(
+        0.01,
+        OdometerKind::Pulses {
+            metres_per_pulse: 0.4203,
+        },
+    );
+    cfg.mode = mode;
+    Navigator::new(cfg)
+}
+
+/// Every input into the core; the poses are looked at so none is optimised away.
+fn feed(mut nav: Navigator, drive: &Drive) -> f64 {
+    let mut acc = 0.0;
+    for (_, e) in &drive.events {
+        match *e {
+            Event::Gyro(g) => acc += nav.on_gyro(g).heading_deg.unwrap_or(0.0),
+            Event::Odo(o) => nav.on_odometer(o),
+            Event::Gps(f) => nav.on_gps(f),
+        }
+    }
+    acc
+}
+
+fn core(c: &mut Criterion) {
+    let d = drive();
+    let inputs = d.events.len() as u64;
+    let mut g = c.benchmark_group("core");
+    g.throughput(Throughput::Elements(inputs));
+    g.sample_size(20);
+    g.measurement_time(Duration::from_secs(10));
+    for (name, mode) in [
+        ("city_10min/motion-aided", AidingMode::MotionAided),
+        ("city_10min/conventional", AidingMode::Conventional),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter_batched(
+                || navigator(mode),
+                |nav| black_box(feed(nav, black_box(&d))),
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, core);
+criterion_main!(benches);

@@ -130,8 +130,11 @@ pub struct LayoutResult {
     pub lateness: Vec<i64>,
     pub gyro_published: u64,
     pub gyro_in_window: u64,
-    /// Per subscriber: gyro samples published minus poses received (whole run).
+    /// Per subscriber: gyro samples published in the window without a pose.
     pub lost: Vec<i64>,
+    /// Per subscriber: gyro samples published minus poses received, whole run (the
+    /// primed start included).
+    pub lost_run: Vec<i64>,
     /// Per subscriber: jumps in the pose sequence numbers.
     pub seq_gaps: Vec<u64>,
     pub procs: Vec<ProcFigures>,
@@ -336,11 +339,15 @@ fn run_layout(
         let mut latency = Vec::new();
         let mut per_sub_p50 = Vec::new();
         let mut lost = Vec::new();
+        let mut lost_run = Vec::new();
+        let window_gyro: std::collections::BTreeSet<i64> = pub_log.iter().map(|r| r[2]).collect();
         let mut seq_gaps = Vec::new();
         let mut by_gyro: std::collections::BTreeMap<i64, (usize, i64)> = Default::default();
         for i in 0..n_subs {
             let log = records::read(&dir.join(format!("sub-{i}.bin")))?;
-            lost.push(gyro_published as i64 - log.len() as i64);
+            lost_run.push(gyro_published as i64 - log.len() as i64);
+            let got: std::collections::BTreeSet<i64> = log.iter().map(|r| r[3]).collect();
+            lost.push(window_gyro.difference(&got).count() as i64);
             let mut gaps = u64::from(log.first().is_some_and(|r| r[2] != 0));
             gaps += log.windows(2).filter(|w| w[1][2] != w[0][2] + 1).count() as u64;
             seq_gaps.push(gaps);
@@ -379,6 +386,7 @@ fn run_layout(
             lateness,
             gyro_published,
             lost,
+            lost_run,
             seq_gaps,
             procs,
             idle_cpu_share,
@@ -486,7 +494,7 @@ pub fn report(o: &LatencyOptions, results: &[RunResult]) -> String {
     );
     let _ = writeln!(
         t,
-        "| round | layout | poses in window | p50 | p90 | p99 | p99.9 | max | lost of published | p50 per subscriber | publisher late p50 / p99 / max | load |"
+        "| round | layout | poses in window | p50 | p90 | p99 | p99.9 | max | lost in window (whole run) | p50 per subscriber | publisher late p50 / p99 / max | load |"
     );
     let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for l in layouts(results) {
@@ -496,12 +504,13 @@ pub fn report(o: &LatencyOptions, results: &[RunResult]) -> String {
         let gaps: u64 = l.seq_gaps.iter().sum();
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {} of {}{} | {} | {} / {} / {} | {} |",
+            "| {} | {} | {} | {} | {} ({} of {}){} | {} | {} / {} / {} | {} |",
             l.round,
             l.kind.label(),
             s.n,
             row(&s),
             lost,
+            l.lost_run.iter().sum::<i64>(),
             l.gyro_published * l.lost.len() as u64,
             if gaps > 0 {
                 format!(" ({gaps} seq gaps)")
@@ -728,7 +737,7 @@ pub fn report(o: &LatencyOptions, results: &[RunResult]) -> String {
     let gaps: u64 = layouts(results).flat_map(|l| l.seq_gaps.iter()).sum();
     let _ = writeln!(
         t,
-        "- no pose lost (every layout, every subscriber): {} lost, {} sequence gaps: {}",
+        "- no pose lost at 100 Hz (every layout, every subscriber, the windows): {} lost, {} pose sequence gaps: {}",
         lost,
         gaps,
         if lost == 0 && gaps == 0 {

@@ -96,8 +96,8 @@ enum Cmd {
         /// Also write the report to this file.
         #[arg(long)]
         report: Option<PathBuf>,
-        /// A quick run (about 30 s) that only checks that every layout works: 3 s windows,
-        /// one round, gpsdrd also with 3 subscribers; no pass mark on the figures.
+        /// A quick run (about 30 s) that only checks that every layout works: 3 s windows after 5 s
+        /// of the drive at 5x, one round, gpsdrd also with 3 subscribers; no pass mark on the figures.
         #[arg(long)]
         smoke: bool,
     },
@@ -257,7 +257,7 @@ fn main() -> Result<()> {
             mut duration_s,
             mut warmup_s,
             mut prime_s,
-            prime_speed,
+            mut prime_speed,
             mut idle_s,
             drive,
             gpsdrd,
@@ -275,7 +275,8 @@ fn main() -> Result<()> {
                 duration_s = 3.0;
                 repeats = 1;
                 idle_s = 0.5;
-                prime_s = 10.0;
+                prime_s = 5.0;
+                prime_speed = 5.0;
                 warmup_s = 0.5;
                 list = format!("{DEFAULT_LAYOUTS},gpsdrd:3");
             }

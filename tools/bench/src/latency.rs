@@ -143,7 +143,7 @@ pub struct LayoutResult {
 }
 
 pub enum RunResult {
-    Layout(LayoutResult),
+    Layout(Box<LayoutResult>),
     Stall {
         round: usize,
         load: String,
@@ -413,7 +413,7 @@ pub fn run_all(o: &LatencyOptions) -> Result<Vec<RunResult>> {
                     }
                 }
                 RunKind::Layout { middle, subs } => {
-                    RunResult::Layout(run_layout(o, k, round, middle, subs)?)
+                    RunResult::Layout(Box::new(run_layout(o, k, round, middle, subs)?))
                 }
             };
             eprintln!("{}", one_line(&r));
@@ -463,7 +463,7 @@ fn row(s: &Summary) -> String {
 
 fn layouts(results: &[RunResult]) -> impl Iterator<Item = &LayoutResult> {
     results.iter().filter_map(|r| match r {
-        RunResult::Layout(l) => Some(l),
+        RunResult::Layout(l) => Some(&**l),
         RunResult::Stall { .. } => None,
     })
 }

@@ -128,6 +128,8 @@ pub struct LayoutResult {
     pub per_sub_p50: Vec<i64>,
     /// The publisher's wake-up lateness against its absolute deadlines (window).
     pub lateness: Vec<i64>,
+    /// How long the publisher's send (and notify) call took, per gyro sample (window).
+    pub send_call: Vec<i64>,
     pub gyro_published: u64,
     pub gyro_in_window: u64,
     /// Per subscriber: gyro samples published in the window without a pose.
@@ -295,6 +297,8 @@ fn run_layout(
         publisher.wait_ok(Duration::from_secs(30))?;
         let mut idle_cpu_share = None;
         if middle == Middle::Gpsdrd {
+            // After the publisher's departure has been handled.
+            sleep_until(mono_ns() + 1_000_000_000);
             let idle_ns = s_to_ns(o.idle_s);
             let a0 = procstat::sample(mid.pid());
             let t0 = mono_ns();
@@ -335,6 +339,7 @@ fn run_layout(
         }
         let pub_log = records::read(&dir.join("pub.bin"))?;
         let lateness: Vec<i64> = pub_log.iter().map(|r| r[1] - r[0]).collect();
+        let send_call: Vec<i64> = pub_log.iter().map(|r| r[3] - r[1]).collect();
         let in_window = |r: &Record| (t_a..t_b).contains(&r[0]);
         let mut latency = Vec::new();
         let mut per_sub_p50 = Vec::new();
@@ -384,6 +389,7 @@ fn run_layout(
             per_sub_p50,
             gyro_in_window: lateness.len() as u64,
             lateness,
+            send_call,
             gyro_published,
             lost,
             lost_run,
@@ -494,17 +500,18 @@ pub fn report(o: &LatencyOptions, results: &[RunResult]) -> String {
     );
     let _ = writeln!(
         t,
-        "| round | layout | poses in window | p50 | p90 | p99 | p99.9 | max | lost in window (whole run) | p50 per subscriber | publisher late p50 / p99 / max | load |"
+        "| round | layout | poses in window | p50 | p90 | p99 | p99.9 | max | lost in window (whole run) | p50 per subscriber | publisher late p50 / p99 / max | send call p50 / p99 | load |"
     );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for l in layouts(results) {
         let s = summarize(&mut l.latency.clone()).unwrap_or_default();
         let late = summarize(&mut l.lateness.clone()).unwrap_or_default();
+        let send = summarize(&mut l.send_call.clone()).unwrap_or_default();
         let lost: i64 = l.lost.iter().sum();
         let gaps: u64 = l.seq_gaps.iter().sum();
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {} ({} of {}){} | {} | {} / {} / {} | {} |",
+            "| {} | {} | {} | {} | {} ({} of {}){} | {} | {} / {} / {} | {} / {} | {} |",
             l.round,
             l.kind.label(),
             s.n,
@@ -525,6 +532,8 @@ pub fn report(o: &LatencyOptions, results: &[RunResult]) -> String {
             fmt_ns(late.p50),
             fmt_ns(late.p99),
             fmt_ns(late.max),
+            fmt_ns(send.p50),
+            fmt_ns(send.p99),
             l.load
         );
     }

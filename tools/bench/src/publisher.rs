@@ -5,7 +5,8 @@
 //! on an absolute deadline (100 Hz gyro). Over iceoryx2 (gpsdr's services, the table's
 //! settings) or over a Unix socket (the same bytes).
 //!
-//! Records, per gyro sample in the window: (deadline, publish time, seq, 0).
+//! Records, per gyro sample in the window: (deadline, publish time, seq, time the send
+//! and notify calls returned).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -138,13 +139,14 @@ pub fn run(sink: Sink, o: &PubOptions) -> Result<()> {
         let this_seq = *seq;
         *seq += 1;
         sink.send(&msg)?;
+        let sent = mono_ns();
         match msg {
             Input::Gyro(_) => n_gyro += 1,
             Input::Wheel(_) => n_wheel += 1,
             Input::Gps(_) => n_gps += 1,
         }
         if is_gyro && (t_a..t_b).contains(&due) {
-            log.push([due, now, this_seq as i64, 0]);
+            log.push([due, now, this_seq as i64, sent]);
         }
     }
     if ended && mono_ns() < t_b {

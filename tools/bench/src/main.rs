@@ -355,6 +355,7 @@ fn main() -> Result<()> {
             }
             let work = Work::new(work, false)?;
             let o = replay_scaling::ReplayOptions {
+                exe: std::env::current_exe()?,
                 hours,
                 repeats,
                 gpsdr: match gpsdr {
@@ -363,7 +364,6 @@ fn main() -> Result<()> {
                 },
                 work: work.path.clone(),
                 seed,
-                car: gpsdr_sim::Car::Toyota,
             };
             eprintln!("gpsdr-bench: load average {}", procstat::loadavg());
             let r = replay_scaling::run(&o)?;

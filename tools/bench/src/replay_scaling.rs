@@ -7,19 +7,18 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
-use gpsdr_sim::Car;
-
-use crate::long_city;
 use crate::stats::median_f;
+use anyhow::{Context, Result, bail};
 
 pub struct ReplayOptions {
+    /// This program, to simulate each drive in a child process: this one must stay small,
+    /// since a spawned child's peak RSS (wait4) starts from its parent's peak.
+    pub exe: PathBuf,
     pub hours: Vec<f64>,
     pub repeats: usize,
     pub gpsdr: PathBuf,
     pub work: PathBuf,
     pub seed: u64,
-    pub car: Car,
 }
 
 pub struct ReplayResult {
@@ -78,12 +77,20 @@ fn count_poses(gpsdr: &Path, dir: &Path) -> Result<u64> {
     Ok(lines.saturating_sub(1))
 }
 
+/// Frames in a candump log, streamed (this process must stay small: see `exe`).
 fn count_frames(can_log: &Path) -> Result<u64> {
-    let text = std::fs::read(can_log).with_context(|| format!("{}", can_log.display()))?;
-    Ok(text
-        .split(|&b| b == b'\n')
-        .filter(|l| l.first() == Some(&b'('))
-        .count() as u64)
+    use std::io::BufRead;
+    let f = std::fs::File::open(can_log).with_context(|| format!("{}", can_log.display()))?;
+    let mut r = std::io::BufReader::with_capacity(1 << 16, f);
+    let mut line = Vec::with_capacity(128);
+    let mut n = 0;
+    loop {
+        line.clear();
+        if r.read_until(b'\n', &mut line)? == 0 {
+            return Ok(n);
+        }
+        n += u64::from(line.first() == Some(&b'('));
+    }
 }
 
 pub fn run(o: &ReplayOptions) -> Result<Vec<ReplayResult>> {
@@ -91,8 +98,23 @@ pub fn run(o: &ReplayOptions) -> Result<Vec<ReplayResult>> {
     for &h in &o.hours {
         let dir = o.work.join(format!("city-{h}h"));
         let t0 = Instant::now();
-        let drive = long_city::write(h * 3600.0, o.seed, o.car, &dir)?;
+        let status = Command::new(&o.exe)
+            .args([
+                "city",
+                "--seconds",
+                &(h * 3600.0).to_string(),
+                "--seed",
+                &o.seed.to_string(),
+                "--out",
+            ])
+            .arg(&dir)
+            .stdout(Stdio::null())
+            .status()?;
+        if !status.success() {
+            bail!("simulating the {h} h drive failed");
+        }
         let sim_s = t0.elapsed().as_secs_f64();
+        let drive_s = h * 3600.0;
         let result = (|| -> Result<ReplayResult> {
             let frames = count_frames(&dir.join("can.log"))?;
             let poses = count_poses(&o.gpsdr, &dir)?;
@@ -105,7 +127,7 @@ pub fn run(o: &ReplayOptions) -> Result<Vec<ReplayResult>> {
             }
             Ok(ReplayResult {
                 hours: h,
-                duration_s: drive.duration_s,
+                duration_s: drive_s,
                 sim_s,
                 frames,
                 poses,

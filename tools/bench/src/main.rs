@@ -54,7 +54,7 @@ enum Cmd {
     /// real daemon), `uds-relay` (the bare relay over Unix seqpacket sockets, epoll),
     /// `uds-gpsdr` (gpsdr's merge and core over Unix sockets), `stall` (a spinning thread
     /// measuring the machine's own stalls, alone). The publisher sends a simulated city
-    /// drive (Toyota, seed 1) at real time after priming the core with its first seconds.
+    /// drive (seed 1; `--car`) at real time after priming the core with its first seconds.
     /// Prints Markdown tables: per run, pooled, ratios, stalls, CPU and RSS, targets.
     Latency {
         /// Comma-separated layouts, run in this order every round.
@@ -84,6 +84,10 @@ enum Cmd {
         /// A drive folder to publish (default: a simulated city drive of the length needed).
         #[arg(long)]
         drive: Option<PathBuf>,
+        /// The simulated drive's car: hyundai (ESP12 yaw rate at 100 Hz, wheel pulses at
+        /// 50 Hz) or toyota (the RAV4's bus: KINEMATICS yaw rate at 83 Hz, wheel speeds).
+        #[arg(long, default_value = "hyundai", value_parser = ["hyundai", "toyota"])]
+        car: String,
         /// The gpsdrd binary (default: next to this one).
         #[arg(long)]
         gpsdrd: Option<PathBuf>,
@@ -260,6 +264,7 @@ fn main() -> Result<()> {
             mut prime_speed,
             mut idle_s,
             drive,
+            car,
             gpsdrd,
             work,
             keep,
@@ -304,7 +309,12 @@ fn main() -> Result<()> {
                     let d = work.path.join("drive");
                     let secs = prime_s + warmup_s + duration_s + 10.0;
                     eprintln!("gpsdr-bench: simulating {secs:.0} s of city driving");
-                    long_city::write(secs, 1, gpsdr_sim::Car::Toyota, &d)?;
+                    let car = if car == "toyota" {
+                        gpsdr_sim::Car::Toyota
+                    } else {
+                        gpsdr_sim::Car::Hyundai
+                    };
+                    long_city::write(secs, 1, car, &d)?;
                     d
                 }
             };

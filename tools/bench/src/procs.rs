@@ -19,7 +19,17 @@ impl Proc {
     pub fn spawn(name: &str, program: &Path, args: &[String], dir: &Path) -> Result<Proc> {
         let stdout = dir.join(format!("{name}.out"));
         let stderr = dir.join(format!("{name}.err"));
-        let child = Command::new(program)
+        let mut cmd = Command::new(program);
+        // SAFETY: prctl is async-signal-safe; it only marks the child to get SIGKILL when
+        // this process dies, so an interrupted benchmark leaves no process behind.
+        unsafe {
+            use std::os::unix::process::CommandExt;
+            cmd.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+                Ok(())
+            });
+        }
+        let child = cmd
             .args(args)
             .stdin(Stdio::null())
             .stdout(std::fs::File::create(&stdout)?)

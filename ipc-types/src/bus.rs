@@ -399,9 +399,15 @@ impl<T: Message> TopicSubscriber<T> {
     /// returns their event ids (see [`crate::services::event_id`]).
     pub fn take_events(&self) -> Vec<usize> {
         let mut ids = Vec::new();
-        // An error here only means no events could be read; receive() still works.
-        let _ = self.listener.try_wait(|e| ids.push(e.id.as_value()));
+        self.for_each_event(|e| ids.push(e));
         ids
+    }
+
+    /// [`Self::take_events`] without allocating: `f` gets each event id. For loops that
+    /// run once per sample.
+    pub fn for_each_event(&self, mut f: impl FnMut(usize)) {
+        // An error here only means no events could be read; receive() still works.
+        let _ = self.listener.try_wait(|e| f(e.id.as_value()));
     }
 
     /// The next queued sample, copied out, or `None` when the queue is empty.

@@ -120,9 +120,11 @@ fn drain(
 }
 
 fn gone<T: Message>(sub: &TopicSubscriber<T>) -> bool {
-    sub.take_events().into_iter().any(|e| {
-        e == services::event_id::NOTIFIER_DROPPED || e == services::event_id::NOTIFIER_DEAD
-    })
+    let mut gone = false;
+    sub.for_each_event(|e| {
+        gone |= e == services::event_id::NOTIFIER_DROPPED || e == services::event_id::NOTIFIER_DEAD;
+    });
+    gone
 }
 
 fn main() -> anyhow::Result<()> {
@@ -227,7 +229,8 @@ fn main() -> anyhow::Result<()> {
             if flush {
                 out = merger.drain_all();
             }
-            let mut poses = Vec::new();
+            // Each pose is published as soon as the core makes it (no buffer: no
+            // allocation per sample, and the pose leaves before the next input is read).
             let mut feed = |x: &Input| {
                 if let Some(r) = recorder.as_mut()
                     && let Err(e) = r.write(x)
@@ -235,21 +238,20 @@ fn main() -> anyhow::Result<()> {
                     warn!("recording stopped: {e}");
                     *recorder = None;
                 }
-                poses.extend(feeder.feed(x));
+                if let Some(p) = feeder.feed(x)
+                    && let Err(e) = pose_pub.publish(p)
+                {
+                    publish_errors += 1;
+                    if publish_errors == 1 {
+                        warn!("publishing a pose failed: {e}");
+                    }
+                }
             };
             while let Some(x) = merger.pop() {
                 feed(&x);
             }
             for x in out {
                 feed(&x);
-            }
-            for p in poses {
-                if let Err(e) = pose_pub.publish(p) {
-                    publish_errors += 1;
-                    if publish_errors == 1 {
-                        warn!("publishing a pose failed: {e}");
-                    }
-                }
             }
         };
 

@@ -6,6 +6,7 @@ pub mod demo;
 pub mod demo_live;
 pub mod eval;
 pub mod nmea_out;
+pub mod play_nmea;
 pub mod pub_test;
 pub mod replay;
 pub mod replay_recording;
@@ -56,6 +57,7 @@ pub enum Command {
     Replay(replay::ReplayArgs),
     Eval(eval::EvalArgs),
     NmeaOut(nmea_out::NmeaOutArgs),
+    PlayNmea(play_nmea::PlayNmeaArgs),
     #[command(hide = true)]
     PubTest(pub_test::PubTestArgs),
 }
@@ -72,6 +74,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Replay(a) => replay::run(&a),
         Command::Eval(a) => eval::run(&a),
         Command::NmeaOut(a) => nmea_out::run(&bus, &a),
+        Command::PlayNmea(a) => play_nmea::run(&a),
         Command::PubTest(a) => pub_test::run(&bus, &a),
     }
 }

@@ -69,7 +69,13 @@ struct Timed {
 
 /// The stamped lines, the log's clock name, and how many lines were skipped (no time
 /// prefix, or a malformed one).
-fn read_nmea(path: &Path) -> anyhow::Result<(Vec<(MonoTime, String)>, Option<String>, u64)> {
+struct NmeaLog {
+    lines: Vec<(MonoTime, String)>,
+    clock: Option<String>,
+    skipped: u64,
+}
+
+fn read_nmea(path: &Path) -> anyhow::Result<NmeaLog> {
     let f = File::open(path).with_context(|| format!("opening {}", path.display()))?;
     let mut r = TnmeaReader::new(BufReader::new(f));
     let mut lines = Vec::new();
@@ -89,11 +95,11 @@ fn read_nmea(path: &Path) -> anyhow::Result<(Vec<(MonoTime, String)>, Option<Str
             path.display()
         );
     }
-    Ok((
+    Ok(NmeaLog {
         lines,
-        r.clock().map(str::to_owned),
-        unstamped + r.bad_prefixes,
-    ))
+        clock: r.clock().map(str::to_owned),
+        skipped: unstamped + r.bad_prefixes,
+    })
 }
 
 /// The first record of `iface` in a candump log, and the log's clock name.
@@ -129,7 +135,11 @@ fn wait_first_frame(
 }
 
 pub fn run(a: &PlayNmeaArgs) -> anyhow::Result<()> {
-    let (lines, nmea_clock, skipped) = read_nmea(&a.log)?;
+    let NmeaLog {
+        lines,
+        clock: nmea_clock,
+        skipped,
+    } = read_nmea(&a.log)?;
     let anchor = match (&a.start_at_first_frame, &a.candump) {
         (Some(iface), Some(log)) => {
             let (t, can_clock) = first_frame_time(log, &a.log_iface)?;

@@ -31,36 +31,18 @@ struct Args {
     /// Replay speed on the log's clock: 1 real time, 20 twenty times faster, 0 as fast as
     /// gpsdrd takes the fixes (held to --fixes-ahead fixes ahead of its poses). Beside
     /// `gpsdr-can --replay` and gpsdrd in exact order, use 0: the CAN replay sets the pace.
-    #[arg(long, default_value_t = 1.0, value_parser = parse_speed, requires = "replay")]
+    #[arg(long, default_value_t = 1.0, value_parser = gpsdr_pace::parse_speed, requires = "replay")]
     speed: f64,
     /// Replay: most fixes published ahead of gpsdrd's last pose (while it runs).
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..=12), requires = "replay")]
     fixes_ahead: u64,
     /// Replay: without a pose from gpsdrd for this long, stop waiting for it (seconds).
-    #[arg(long, default_value_t = 5.0, value_parser = parse_seconds, requires = "replay")]
+    #[arg(long, default_value_t = 5.0, value_parser = gpsdr_pace::parse_seconds, requires = "replay")]
     pose_timeout_s: f64,
     /// Also write every line the receiver sends to FILE (appended), as timestamped NMEA
     /// on CLOCK_REALTIME with a `# clock=realtime` header: the clock candump -l uses.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
-}
-
-fn parse_speed(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
-    if v.is_finite() && (0.0..=1000.0).contains(&v) {
-        Ok(v)
-    } else {
-        Err("the speed must be 0 (as fast as taken) to 1000".into())
-    }
-}
-
-fn parse_seconds(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
-    if v.is_finite() && v > 0.0 && v <= 3600.0 {
-        Ok(v)
-    } else {
-        Err("seconds must be > 0 and <= 3600".into())
-    }
 }
 
 fn main() -> anyhow::Result<()> {

@@ -237,3 +237,23 @@ impl PosePacer {
         r
     }
 }
+
+/// `--speed X` of the sensor replays: 0 (as fast as the daemon takes them) to 1000.
+pub fn parse_speed(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && (0.0..=1000.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err("the speed must be 0 (as fast as taken) to 1000".into())
+    }
+}
+
+/// A positive number of seconds, at most an hour (`--pose-timeout-s`).
+pub fn parse_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && v > 0.0 && v <= 3600.0 {
+        Ok(v)
+    } else {
+        Err("seconds must be > 0 and <= 3600".into())
+    }
+}

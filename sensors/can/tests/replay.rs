@@ -7,12 +7,14 @@
 //!   sequence over both services in receive order, at the speed asked;
 //! - `--replay-iface` reads only the interfaces named (the mapped ids are on can0).
 
-use std::io::{BufRead, BufReader};
+mod common;
+
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc::{Receiver, channel};
+use std::process::{Child, Command};
+use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
 
+use common::{data, field};
 use gpsdr_ipc_types::gyro::gyro_valid;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
 use gpsdr_ipc_types::wheel::{gear, wheel_valid};
@@ -22,24 +24,10 @@ const WAIT: Duration = Duration::from_secs(60);
 /// About 5 s of the drive.
 const SLICE_LINES: usize = 12_000;
 
-fn data(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data")
-        .join(rel)
-}
-
 /// `secs.micros` to ns.
 fn ns(s: &str) -> i64 {
     let (a, b) = s.split_once('.').unwrap();
     (a.parse::<i64>().unwrap() * 1_000_000 + format!("{b:0<6}").parse::<i64>().unwrap()) * 1000
-}
-
-fn field(line: &str, key: &str) -> u64 {
-    line.split_whitespace()
-        .find_map(|w| w.strip_prefix(&format!("{key}=")))
-        .unwrap_or_else(|| panic!("no {key} in {line}"))
-        .parse()
-        .unwrap()
 }
 
 struct Env {
@@ -83,25 +71,8 @@ impl Env {
     }
 
     fn spawn(&self, args: &[&str]) -> (Child, Receiver<String>) {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_gpsdr-can"))
-            .args(args)
-            .env("GPSDR_IOX2_PREFIX", self.bus.prefix.as_ref().unwrap())
-            .env("GPSDR_IOX2_ROOT", self.bus.root.as_ref().unwrap())
-            .stdin(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let (tx, rx) = channel();
-        let err = BufReader::new(child.stderr.take().unwrap());
-        std::thread::spawn(move || {
-            for l in err.lines().map_while(Result::ok) {
-                eprintln!("[gpsdr-can] {l}");
-                if tx.send(l).is_err() {
-                    break;
-                }
-            }
-        });
-        (child, rx)
+        let p = common::spawn(&self.bus, args);
+        (p.child, p.log)
     }
 }
 

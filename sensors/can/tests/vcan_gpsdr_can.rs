@@ -5,12 +5,13 @@
 //! 1500 mapped frames, written as fast as the socket takes them, must arrive with no
 //! kernel drop (the default receive buffer holds about 277).
 
-use std::io::{BufRead, BufReader, Write};
-use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc::{Receiver, channel};
+mod common;
+
+use std::io::{BufReader, Write};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
+use common::{WAIT, data, field, spawn};
 use gpsdr_decode::candump::CandumpReader;
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gyro::gyro_valid;
@@ -20,23 +21,7 @@ use gpsdr_ipc_types::{Bus, BusConfig, Message};
 use gpsdr_vcan_tests::vcan_or_skip;
 use socketcan::{CanFrame, EmbeddedFrame, Socket, StandardId};
 
-const WAIT: Duration = Duration::from_secs(120);
 const SLICE_LINES: usize = 2500;
-
-fn bin() -> PathBuf {
-    for k in ["NEXTEST_BIN_EXE_gpsdr-can", "NEXTEST_BIN_EXE_gpsdr_can"] {
-        if let Ok(p) = std::env::var(k) {
-            return p.into();
-        }
-    }
-    env!("CARGO_BIN_EXE_gpsdr-can").into()
-}
-
-fn data(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data")
-        .join(rel)
-}
 
 fn us(s: &str) -> i64 {
     let (a, b) = s.split_once('.').unwrap();
@@ -52,35 +37,6 @@ fn csv_rows(rel: &str, t0: i64, t1: i64) -> Vec<Vec<String>> {
         .map(|l| l.split(',').map(str::to_owned).collect::<Vec<_>>())
         .filter(|r| (t0..=t1).contains(&us(&r[0])))
         .collect()
-}
-
-fn field(line: &str, key: &str) -> u64 {
-    line.split_whitespace()
-        .find_map(|w| w.strip_prefix(&format!("{key}=")))
-        .unwrap_or_else(|| panic!("no {key} in {line}"))
-        .parse()
-        .unwrap()
-}
-
-struct Daemon {
-    child: Child,
-    log: Receiver<String>,
-}
-
-impl Daemon {
-    fn wait_log(&self, what: &str) -> String {
-        let end = Instant::now() + WAIT;
-        loop {
-            match self
-                .log
-                .recv_timeout(end.saturating_duration_since(Instant::now()))
-            {
-                Ok(l) if l.contains(what) => return l,
-                Ok(_) => {}
-                Err(e) => panic!("no log line with {what:?} ({e})"),
-            }
-        }
-    }
 }
 
 #[test]
@@ -150,24 +106,7 @@ fn vcan_gpsdr_can_publishes_the_rav4_samples_and_survives_a_burst() {
         ),
     )
     .unwrap();
-    let mut child = Command::new(bin())
-        .args(["--config", cfg.to_str().unwrap()])
-        .env("GPSDR_IOX2_PREFIX", bus_cfg.prefix.as_ref().unwrap())
-        .env("GPSDR_IOX2_ROOT", bus_cfg.root.as_ref().unwrap())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let (ltx, lrx) = channel();
-    let err = BufReader::new(child.stderr.take().unwrap());
-    std::thread::spawn(move || {
-        for l in err.lines().map_while(Result::ok) {
-            eprintln!("[gpsdr-can] {l}");
-            if ltx.send(l).is_err() {
-                break;
-            }
-        }
-    });
-    let d = Daemon { child, log: lrx };
+    let d = spawn(&bus_cfg, &["--config", cfg.to_str().unwrap()]);
     let listening = d.wait_log("listening on vcan0");
     eprintln!("{listening}");
 

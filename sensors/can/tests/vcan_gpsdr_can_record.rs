@@ -3,84 +3,25 @@
 //! only (the kernel filters), in order, each with its kernel stamp on CLOCK_REALTIME;
 //! the recording then replays (`--replay`) to the samples the live reader published.
 
-use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc::{Receiver, channel};
+mod common;
+
+use std::process::Command;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use common::{WAIT, data, spawn};
 use gpsdr_decode::candump::{CandumpReader, parse_line};
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
 use gpsdr_ipc_types::{Bus, BusConfig, GyroSampleV1};
 use gpsdr_vcan_tests::vcan_or_skip;
 use socketcan::{CanFrame, EmbeddedFrame, Socket, StandardId};
 
-const WAIT: Duration = Duration::from_secs(120);
 const SLICE_LINES: usize = 2500;
-
-fn bin() -> PathBuf {
-    for k in ["NEXTEST_BIN_EXE_gpsdr-can", "NEXTEST_BIN_EXE_gpsdr_can"] {
-        if let Ok(p) = std::env::var(k) {
-            return p.into();
-        }
-    }
-    env!("CARGO_BIN_EXE_gpsdr-can").into()
-}
-
-fn data(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data")
-        .join(rel)
-}
 
 fn realtime_ns() -> i64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .unwrap()
         .as_nanos() as i64
-}
-
-struct Proc {
-    child: Child,
-    log: Receiver<String>,
-}
-
-fn spawn(bus: &BusConfig, args: &[&str]) -> Proc {
-    let mut child = Command::new(bin())
-        .args(args)
-        .env("GPSDR_IOX2_PREFIX", bus.prefix.as_ref().unwrap())
-        .env("GPSDR_IOX2_ROOT", bus.root.as_ref().unwrap())
-        .stdin(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let (tx, rx) = channel();
-    let err = BufReader::new(child.stderr.take().unwrap());
-    std::thread::spawn(move || {
-        for l in err.lines().map_while(Result::ok) {
-            eprintln!("[gpsdr-can] {l}");
-            if tx.send(l).is_err() {
-                break;
-            }
-        }
-    });
-    Proc { child, log: rx }
-}
-
-impl Proc {
-    fn wait_log(&self, what: &str) -> String {
-        let end = Instant::now() + WAIT;
-        loop {
-            match self
-                .log
-                .recv_timeout(end.saturating_duration_since(Instant::now()))
-            {
-                Ok(l) if l.contains(what) => return l,
-                Ok(_) => {}
-                Err(e) => panic!("no log line with {what:?} ({e})"),
-            }
-        }
-    }
 }
 
 /// Receives until `got` holds `n` samples.

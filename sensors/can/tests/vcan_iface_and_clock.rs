@@ -10,35 +10,21 @@
 //!
 //! Prints what was lost and how long recovery took.
 
-use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
+mod common;
+
+use std::io::BufReader;
 use std::process::{Command, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::channel;
 use std::time::{Duration, Instant};
 
+use common::{data, spawn};
 use gpsdr_decode::candump::CandumpReader;
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::services::CAN_GYRO;
 use gpsdr_ipc_types::{Bus, BusConfig, GyroSampleV1, TopicSubscriber};
 use gpsdr_vcan_tests::vcan_or_skip;
 use socketcan::{CanFrame, EmbeddedFrame, Socket, StandardId};
-
-fn bin() -> PathBuf {
-    for k in ["NEXTEST_BIN_EXE_gpsdr-can", "NEXTEST_BIN_EXE_gpsdr_can"] {
-        if let Ok(p) = std::env::var(k) {
-            return p.into();
-        }
-    }
-    env!("CARGO_BIN_EXE_gpsdr-can").into()
-}
-
-fn data(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data")
-        .join(rel)
-}
 
 fn in_the_vm() -> bool {
     std::fs::read_to_string("/proc/cmdline").is_ok_and(|c| c.contains("vcanvm_run="))
@@ -124,25 +110,7 @@ fn vcan_interface_down_and_up_and_realtime_clock_steps_leave_the_samples_going()
 
     let bus = Bus::open("can-fault-test", &bus_cfg).unwrap();
     let sub = bus.subscriber(CAN_GYRO).unwrap();
-    let mut child = Command::new(bin())
-        .arg("--config")
-        .arg(&cfg)
-        .env("GPSDR_IOX2_PREFIX", bus_cfg.prefix.as_deref().unwrap())
-        .env("GPSDR_IOX2_ROOT", bus_cfg.root.as_deref().unwrap())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let (log_tx, log) = channel::<String>();
-    let err = BufReader::new(child.stderr.take().unwrap());
-    std::thread::spawn(move || {
-        for l in err.lines() {
-            let Ok(l) = l else { break };
-            eprintln!("  gpsdr-can: {l}");
-            if log_tx.send(l).is_err() {
-                break;
-            }
-        }
-    });
+    let p = spawn(&bus_cfg, &["--config", cfg.to_str().unwrap()]);
     let stop = Arc::new(AtomicBool::new(false));
     let sent_err = Arc::new(AtomicU64::new(0));
     let sender = {
@@ -160,18 +128,7 @@ fn vcan_interface_down_and_up_and_realtime_clock_steps_leave_the_samples_going()
             }
         })
     };
-    let wait_log = |what: &str| -> String {
-        let end = Instant::now() + Duration::from_secs(60);
-        loop {
-            let l = log
-                .recv_timeout(end.saturating_duration_since(Instant::now()))
-                .unwrap_or_else(|e| panic!("no gpsdr-can log line with {what:?} ({e})"));
-            if l.contains(what) {
-                return l;
-            }
-        }
-    };
-    wait_log("gpsdr-can started");
+    p.wait_log("gpsdr-can started");
     std::thread::sleep(Duration::from_millis(500));
 
     // 1. Flowing.
@@ -244,10 +201,11 @@ fn vcan_interface_down_and_up_and_realtime_clock_steps_leave_the_samples_going()
     sender.join().unwrap();
     let _ = Command::new("kill")
         .arg("-TERM")
-        .arg(child.id().to_string())
+        .arg(p.child.id().to_string())
         .status();
-    let exit = wait_log("exit");
+    let exit = p.wait_log("exit");
     println!("gpsdr-can: {exit}");
+    let mut child = p.child;
     let _ = child.wait();
     let _ = std::fs::remove_dir_all(&tmp);
 }

@@ -452,7 +452,11 @@ pub fn run(
                     format!("gone for {:.1} s", now.duration_since(*since).as_secs_f64())
                 }
             };
-            info!("status: interface {state}; {}", c.line());
+            info!(
+                "status: interface {state}; {} {}",
+                c.line(),
+                monitor_line(&dec.monitor_counts())
+            );
         }
         match &mut iface {
             Iface::Gone {
@@ -551,8 +555,24 @@ pub fn run(
     {
         record_failed(&mut c, rec, &e);
     }
-    info!("exit: {}", c.line());
+    info!("exit: {} {}", c.line(), monitor_line(&dec.monitor_counts()));
     Ok(c)
+}
+
+/// What the frame checks counted, as `key=value` pairs (after [`Counts::line`] in the
+/// status and exit lines; the stale and bad-checksum frames are its `dropped_frames`).
+pub fn monitor_line(m: &MonitorCounts) -> String {
+    format!(
+        "stale={} stuck={} lost_by_counter={} lost_by_time={} gaps={} checksums_checked={} \
+         bad_checksums={}",
+        m.stale,
+        m.stuck,
+        m.lost_by_counter,
+        m.lost_by_time,
+        m.gaps,
+        m.checksums_checked,
+        m.bad_checksums
+    )
 }
 
 /// Most frames read per wake-up before publishing (bounds the batch, not the rate).

@@ -183,7 +183,10 @@ pub enum FrameFit {
     /// Decoded; the frame had the DBC's length or more.
     Full,
     /// Decoded from a frame shorter than the DBC says, read as if zero-padded (as the
-    /// comma2k19 decoder does). Count these: a short DLC may also be a fault.
+    /// comma2k19 decoder does; the RAV4 log has 7-byte wheel-speed frames). A signal
+    /// with no bit at all in the frame is not decoded: zero bits would be an invented
+    /// value (0x0AA cut to 0 bytes read as -67.67 km/h on every wheel). Count these: a
+    /// short DLC may also be a fault.
     ZeroPadded { len: usize, dbc_len: usize },
 }
 
@@ -488,6 +491,7 @@ impl CarMapping {
             return FrameFit::NotMapped;
         };
         let mut padded = [0u8; 64];
+        let len = data.len();
         let (data, fit) = if data.len() < dbc_len {
             padded[..data.len()].copy_from_slice(data);
             (
@@ -500,15 +504,20 @@ impl CarMapping {
         } else {
             (data, FrameFit::Full)
         };
+        // A signal none of whose bits came in the frame is not there (see FrameFit).
+        let sent = |s: &SignalLayout| s.touches(len);
         if let Some(w) = self.speeds.as_ref().filter(|w| w.id == id) {
-            let speed_mps = w.signals.map(|s| s.and_then(|s| s.value(data)));
+            let speed_mps = w
+                .signals
+                .map(|s| s.filter(sent).and_then(|s| s.value(data)));
             out.push(CanSample::WheelSpeeds { t, speed_mps });
         }
         if let Some(w) = self.pulses.as_ref().filter(|w| w.id == id) {
-            let count = w.signals.map(|s| s.and_then(|s| s.raw(data)));
+            let count = w.signals.map(|s| s.filter(sent).and_then(|s| s.raw(data)));
             out.push(CanSample::WheelPulses { t, count });
         }
         if let Some(y) = self.yaw.as_ref().filter(|y| y.id == id)
+            && sent(&y.signal)
             && let Some(v) = y.signal.value(data)
         {
             out.push(CanSample::YawRate {
@@ -521,7 +530,7 @@ impl CarMapping {
                 id: gid,
                 signal,
                 reverse_raw,
-            }) if *gid == id => {
+            }) if *gid == id && sent(signal) => {
                 if let Some(raw) = signal.raw_i64(data) {
                     let travel = if reverse_raw.contains(&raw) {
                         Travel::Reverse
@@ -540,6 +549,7 @@ impl CarMapping {
                 let codes: Vec<i64> = signals
                     .iter()
                     .flatten()
+                    .filter(|s| sent(s))
                     .filter_map(|s| s.raw_i64(data))
                     .collect();
                 let travel = if !codes.is_empty() && codes.iter().all(|c| c == reverse) {

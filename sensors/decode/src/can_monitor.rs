@@ -14,7 +14,8 @@
 //!   lost frames.
 //! - **Pulse counters** ([`PulseTracker`]): raw counts wrap at the DBC's 2^bits; a
 //!   delta is the forward difference modulo that, signed by the direction; a gap long
-//!   enough to hide a whole wrap is declared a gap, an implausible jump a reset.
+//!   enough to hide a whole wrap is declared a gap, an implausible jump (or a count
+//!   going down while the car drives forward) a reset.
 //! - **Kernel stamps** ([`RealtimeToMono`]).
 
 use gpsdr_fusion::time::{MonoTime, Span};
@@ -339,7 +340,10 @@ impl PulseTracker {
             // Reversing counters may count down instead: the shorter way round wins.
             let back = (self.modulus - d) % self.modulus;
             let (d, down) = if back < d { (back, true) } else { (d, false) };
-            if d as f64 > max + 2.0 {
+            // A counter going down while the car drives forward is not a reversal but a
+            // reset to a value just below the old one (an ECU reset to 0 from a small
+            // count): found on vcan, it moved the distance back and flagged reversing.
+            if d as f64 > max + 2.0 || (down && travel == Travel::Forward) {
                 self.counts.resets += 1;
                 return None;
             }
@@ -533,8 +537,22 @@ mod tests {
             None,
             "113 in 20 ms"
         );
+        assert_eq!(
+            p.update(ms(300), w(2), Travel::Forward),
+            None,
+            "118 in 20 ms"
+        );
+        assert_eq!(
+            p.update(ms(320), w(20), Travel::Forward).unwrap().delta[0],
+            Some(18)
+        );
+        // An ECU reset to 0 from 20 while driving forward: 20 down is the short way
+        // round, but not a reversal (found on vcan: the distance went back).
+        assert_eq!(p.update(ms(340), w(0), Travel::Forward), None, "a reset");
+        let d = p.update(ms(360), w(3), Travel::Forward).unwrap();
+        assert_eq!(d.delta[0], Some(3), "counting on from the reset");
         let c = p.counts();
-        assert_eq!((c.deltas, c.wraps, c.gaps, c.resets), (3, 1, 1, 1));
+        assert_eq!((c.deltas, c.wraps, c.gaps, c.resets), (5, 1, 1, 3));
     }
 
     #[test]

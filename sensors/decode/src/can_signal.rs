@@ -81,6 +81,12 @@ impl SignalLayout {
         })
     }
 
+    /// Whether any of the signal's bits lies in the first `len` bytes of a frame: a
+    /// frame cut shorter than that carries nothing of the signal.
+    pub fn touches(&self, len: usize) -> bool {
+        self.bits().any(|b| usize::from(b / 8) < len)
+    }
+
     /// The unsigned raw bits, `None` if the frame is too short.
     pub fn raw(&self, data: &[u8]) -> Option<u64> {
         let mut v = 0u64;

@@ -149,3 +149,51 @@ fn toyota_encode_then_decode_and_errors_name_what_is_wrong() {
         Err(MappingError::NoGearValue { .. })
     ));
 }
+
+/// Found on vcan (sensors/can/tests/vcan_frame_faults.rs): a wheel-speed frame cut to
+/// 0 bytes was read zero-padded as -67.67 km/h (the DBC's offset) on every wheel, a
+/// yaw-rate frame cut to 0 bytes as -125 deg/s. A signal with no bit in the frame is now
+/// not decoded; one partly in the frame is still read zero-padded (the RAV4 log's
+/// 7-byte 0x0AA frames, which the dataset decodes that way).
+#[test]
+fn toyota_signals_cut_off_by_a_short_frame_are_not_invented() {
+    let m = load("toyota_2017_base.mapping.toml", "toyota_2017_base.dbc");
+    let mut out = Vec::new();
+    let fit = m.decode(MonoTime::ZERO, 0x0AA, &[], &mut out);
+    assert_eq!(fit, FrameFit::ZeroPadded { len: 0, dbc_len: 8 });
+    assert_eq!(
+        out,
+        [CanSample::WheelSpeeds {
+            t: MonoTime::ZERO,
+            speed_mps: [None; 4]
+        }]
+    );
+    m.decode(MonoTime::ZERO, 0x024, &[], &mut out);
+    assert!(out.is_empty(), "no yaw rate from no bytes: {out:?}");
+    // 3 bytes of 25B525B525A0258D: FR (bytes 0-1) whole, FL (bytes 2-3) cut to its
+    // high byte, RR and RL (bytes 4-7) absent.
+    m.decode(MonoTime::ZERO, 0x0AA, &[0x25, 0xB5, 0x25], &mut out);
+    let CanSample::WheelSpeeds { speed_mps, .. } = out[0] else {
+        panic!("{out:?}")
+    };
+    assert!(close(
+        speed_mps[1].unwrap(),
+        (0x25B5 as f64 * 0.01 - 67.67) / 3.6
+    ));
+    assert!(close(
+        speed_mps[0].unwrap(),
+        (0x2500 as f64 * 0.01 - 67.67) / 3.6
+    ));
+    assert_eq!(speed_mps[2..], [None, None]);
+    // The 7-byte frames of the RAV4 log keep all four wheels.
+    m.decode(
+        MonoTime::ZERO,
+        0x0AA,
+        &[0x26, 0x1A, 0x26, 0x19, 0x25, 0xFE, 0x26],
+        &mut out,
+    );
+    let CanSample::WheelSpeeds { speed_mps, .. } = out[0] else {
+        panic!("{out:?}")
+    };
+    assert!(speed_mps.iter().all(Option::is_some), "{speed_mps:?}");
+}

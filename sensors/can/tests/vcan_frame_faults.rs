@@ -1079,16 +1079,28 @@ fn vcan_fault_pulse_counter_wraps_and_resets_lose_at_most_a_frame_each() {
         n_wheel,
         "the subscriber saw every wheel sample"
     );
-    let stall_gaps = w
+    let dts_s: Vec<f64> = w
         .windows(2)
-        .filter(|p| {
-            let dt_s = (p[1].header.t_valid_ns - p[0].header.t_valid_ns) as f64 * 1e-9;
-            DEFAULT_MAX_PULSES_PER_S * dt_s >= 256.0
-        })
+        .map(|p| (p[1].header.t_valid_ns - p[0].header.t_valid_ns) as f64 * 1e-9)
+        .collect();
+    let stall_gaps = dts_s
+        .iter()
+        .filter(|&&dt| DEFAULT_MAX_PULSES_PER_S * dt >= 256.0)
         .count() as u64;
+    // And the frames written in a rush after the stall come stamped a few µs apart: 3
+    // pulses in under 0.5 ms is more than 2,000 pulses/s (+2) allow, a "reset" to the
+    // tracker, and in under 0.6 ms over 100 m/s (at 0.02 m a pulse), which the core
+    // drops. Those pulses are lost too (a USB adapter that batches frames would do it).
+    let bunched = dts_s
+        .iter()
+        .filter(|&&dt| dt * 100.0 < PULSES_PER_FRAME as f64 * METRES_PER_PULSE)
+        .count() as u64;
+    let shortest_ms = dts_s.iter().fold(f64::INFINITY, |a, &b| a.min(b)) * 1e3;
     // Truth: 3 pulses every interval but the two reset intervals (their pulses are
-    // unknown to anyone) and the stall gaps, up to the last wheel frame.
-    let true_m = (n_wheel - 1 - 2 - stall_gaps) as f64 * PULSES_PER_FRAME as f64 * METRES_PER_PULSE;
+    // unknown to anyone), the stall gaps and the bunched ones, to the last wheel frame.
+    let true_m = (n_wheel - 1 - 2 - stall_gaps - bunched) as f64
+        * PULSES_PER_FRAME as f64
+        * METRES_PER_PULSE;
     let end_m = poses.last().unwrap().distance_m;
     let back_steps = poses
         .windows(2)
@@ -1105,8 +1117,9 @@ fn vcan_fault_pulse_counter_wraps_and_resets_lose_at_most_a_frame_each() {
     eprintln!(
         "FIGURES {name}: {n_wheel} WHL_PUL11 frames ({longer} of 8 bytes), {wraps} wraps, resets at frame \
          {r1} (from {before_r1}) and {r2} (from {before_r2}); gpsdr-can: wheel {} zero_padded {}; \
-         intervals over 128 ms (VM stalls) {stall_gaps}; gpsdrd: poses {} ({} from yaw frames, of \
-         {n_yaw}), wheel samples skipped {} (first frame + resets + stall gaps), distance at the end {end_m:.3} m, truth without the reset intervals {true_m:.3} m ({:+.3} m, {:+.1} \
+         intervals over 128 ms (VM stalls) {stall_gaps}, under 0.6 ms (bunched after a stall) \
+         {bunched}, shortest {shortest_ms:.3} ms; gpsdrd: poses {} ({} from yaw frames, of \
+         {n_yaw}), wheel samples skipped {} (first frame + resets + stall gaps + bunched), distance at the end {end_m:.3} m, truth without the lost intervals {true_m:.3} m ({:+.3} m, {:+.1} \
          pulses), distance going back {back_steps} times (smallest step {min_step:.4} m), REVERSING \
          poses {reversing}",
         f(e, "wheel"),
@@ -1122,10 +1135,10 @@ fn vcan_fault_pulse_counter_wraps_and_resets_lose_at_most_a_frame_each() {
     assert_eq!(f(e, "zero_padded"), 0, "{e}");
     assert_eq!(gyro_poses(poses), n_yaw, "{d}");
     assert!(wraps >= 3);
-    assert_eq!(
-        st.wheel.skipped_invalid,
-        3 + stall_gaps,
-        "the first frame, the two resets and the stall gaps"
+    assert!(
+        (3 + stall_gaps..=3 + stall_gaps + bunched).contains(&st.wheel.skipped_invalid),
+        "the first frame, the two resets, the stall gaps and the bunched: {}",
+        st.wheel.skipped_invalid
     );
     assert_eq!(back_steps, 0, "the distance never goes back");
     assert_eq!(reversing, 0, "a reset is not a reversal");

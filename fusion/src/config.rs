@@ -189,6 +189,11 @@ impl NavConfig {
             classifier: ClassifierParams {
                 yaw_rate_lsb_dps,
                 yaw_rate_noise_dps: 0.1,
+                // Decision 11: 0.2 deg/s, not the paper's 0.5. Once the bias is known
+                // (to about 0.01 deg/s) a window turning at 0.2 to 0.5 deg/s is a
+                // curve, not gyro error: a 3 km radius at 25 m/s. Taken as straight,
+                // its zero-rate update teaches the bias the road's curvature.
+                straight_yaw_rate_dps: 0.2,
                 ..ClassifierParams::default()
             },
             gyro: GyroConfig {
@@ -202,7 +207,12 @@ impl NavConfig {
                 // 0.1 deg/s rms at 100 Hz, plus the quantisation's LSB/sqrt(12) at 100 Hz.
                 gyro_noise_dps_rt_hz: (0.01f64.powi(2) + (lsb_noise / 10.0).powi(2)).sqrt(),
                 sf_random_walk_per_rt_s: 1e-5,
-                bias_random_walk_units_per_rt_s: 0.001,
+                // A MEMS in-run bias wandering by 0.02 deg/s over about 5 minutes
+                // (Gauss-Markov: sqrt(2 x 0.02^2 / 300 s) = 0.0016 deg/s/sqrt(s) over
+                // short spans) plus a slow random walk. At 0.001 the estimate lagged that
+                // drift: on the tuning seeds 3.5 % of the heading samples lay beyond
+                // 3 sigma (docs/fusion.md, consistency).
+                bias_random_walk_units_per_rt_s: 0.0017,
                 stop_rate_sigma_dps: 0.005,
                 straight_rate_sigma_dps: 0.3,
                 straight_curvature_radius_m: 3_000.0,
@@ -215,7 +225,9 @@ impl NavConfig {
                 has_direction: true,
             },
             gps: GpsNoise {
-                uere_m: 3.0,
+                // 3 m per axis at an open sky's HDOP of 0.9 (a consumer receiver's
+                // 3 to 5 m): 3.33 m at HDOP 1.
+                uere_m: 3.33,
                 correlated_fraction: 1.0,
                 speed_sigma_mps: 0.08,
                 course_sigma_floor_deg: 0.3,

@@ -203,6 +203,20 @@ impl HeadingFilter {
         self.p[(0, 0)].max(0.0).sqrt()
     }
 
+    /// The heading sigma `dt_s` after the last window's close, over which the gyro
+    /// integrated `i_v` (units s) at scale `sf`: the covariance as [`Self::predict`]
+    /// would make it, without changing the filter. Between two closes (a second, up to
+    /// 1.75 s with a late fix) a turn at 20 deg/s with a 2 % scale error adds 0.7 deg
+    /// that `heading_sigma_deg` does not know of yet.
+    pub fn heading_sigma_after_deg(&self, dt_s: f64, i_v: f64, sf: f64) -> f64 {
+        if dt_s <= 0.0 {
+            return self.heading_sigma_deg();
+        }
+        let row = Vector3::new(1.0, i_v, -sf * dt_s);
+        let var = row.dot(&(self.p * row)) + self.integrated_noise_var(dt_s);
+        var.max(0.0).sqrt()
+    }
+
     pub fn sf_sigma(&self) -> f64 {
         self.p[(1, 1)].max(0.0).sqrt()
     }
@@ -221,5 +235,53 @@ impl HeadingFilter {
         self.p[(0, 0)] = sigma_heading_deg.powi(2);
         // The new heading error is independent of everything before.
         self.transform = Matrix3::from_diagonal(&Vector3::new(0.0, 1.0, 1.0)) * self.transform;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn noise() -> HeadingNoise {
+        HeadingNoise {
+            gyro_noise_dps_rt_hz: 0.01,
+            sf_random_walk_per_rt_s: 1e-5,
+            bias_random_walk_units_per_rt_s: 0.0017,
+            stop_rate_sigma_dps: 0.005,
+            straight_rate_sigma_dps: 0.3,
+            straight_curvature_radius_m: 3_000.0,
+            straight_correlation_s: 10.0,
+        }
+    }
+
+    #[test]
+    fn the_sigma_after_a_close_grows_with_the_yaw_turned_and_leaves_the_filter_alone() {
+        // Heading 0.1 deg, scale 2 %, bias 0.01 deg/s.
+        let f = HeadingFilter::new(0.1, 0.02, 0.01, noise());
+        let before = f;
+        assert_eq!(
+            f.heading_sigma_after_deg(0.0, 0.0, 1.0),
+            f.heading_sigma_deg()
+        );
+        // 1.75 s turning 35 deg: the scale's 2 % alone is 0.7 deg.
+        let turning = f.heading_sigma_after_deg(1.75, 35.0, 1.0);
+        let expected = (0.1f64.powi(2)
+            + (0.02 * 35.0f64).powi(2)
+            + (0.01 * 1.75f64).powi(2)
+            + 0.01f64.powi(2) * 1.75)
+            .sqrt();
+        assert!(
+            (turning - expected).abs() < 1e-12,
+            "{turning} vs {expected}"
+        );
+        assert!(turning > 0.7);
+        // Straight on: only the bias and the white noise.
+        let straight = f.heading_sigma_after_deg(1.75, 0.0, 1.0);
+        assert!(straight < 0.11, "{straight}");
+        // Exactly what predict would give, and the filter itself unchanged.
+        let mut g = f;
+        g.predict(1.75, 35.0, 1.0);
+        assert!((g.heading_sigma_deg() - turning).abs() < 1e-12);
+        assert_eq!(f, before);
     }
 }

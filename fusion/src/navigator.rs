@@ -88,6 +88,8 @@ pub struct Navigator {
     history: History,
     window: WindowAccumulator,
     window_start: Option<MonoTime>,
+    /// `raw_int` at `window_start` (None until a window has closed with history).
+    window_start_raw_int: Option<f64>,
     motion_class: MotionClass,
     // Integrals since start.
     gyro_yaw_deg: f64,
@@ -192,6 +194,7 @@ impl Navigator {
             history: History::new(cfg.max_turn_s + 5.0),
             window: WindowAccumulator::new(MonoTime::ZERO, cfg.classifier.zero_speed_mps),
             window_start: None,
+            window_start_raw_int: None,
             motion_class: MotionClass::GpsBlocked,
             gyro_yaw_deg: 0.0,
             raw_int: 0.0,
@@ -360,6 +363,7 @@ impl Navigator {
         }
         if self.window_start.is_none() {
             self.window_start = Some(s.t_valid);
+            self.window_start_raw_int = Some(self.raw_int);
             self.window = WindowAccumulator::new(s.t_valid, self.cfg.classifier.zero_speed_mps);
         }
         self.last_gyro = Some((s.t_valid, s.raw));

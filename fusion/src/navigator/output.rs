@@ -26,6 +26,22 @@ impl Navigator {
         pose
     }
 
+    /// The heading filter's sigma grown from the last window's close to `t`, as the
+    /// next close will grow it: the pose's heading has drifted by the scale and bias
+    /// errors over the yaw turned since then, which the filter's covariance does not
+    /// hold until that close.
+    fn heading_sigma_now_deg(&self, t: MonoTime) -> f64 {
+        match (self.window_start, self.window_start_raw_int) {
+            (Some(t0), Some(raw0)) if t > t0 => {
+                let dt = (t - t0).as_secs_f64();
+                let i_v = (self.raw_int - raw0) - self.gyro.bias_units * dt;
+                self.heading_filter
+                    .heading_sigma_after_deg(dt, i_v, self.gyro.sf_dps_per_unit)
+            }
+            _ => self.heading_filter.heading_sigma_deg(),
+        }
+    }
+
     fn make_pose(&mut self, t: MonoTime) -> Pose {
         let (position, heading) = match self.track {
             Some(tr) => (Some(tr.position), Some(tr.heading_deg)),
@@ -58,7 +74,7 @@ impl Navigator {
             position_cov_m2: [[p[(0, 0)], p[(0, 1)]], [p[(1, 0)], p[(1, 1)]]],
             h_err_1sigma_m: tracked.then(|| self.position_filter.drms_m()),
             ellipse: self.position_filter.ellipse(),
-            heading_sigma_deg: tracked.then(|| self.heading_filter.heading_sigma_deg()),
+            heading_sigma_deg: tracked.then(|| self.heading_sigma_now_deg(t)),
             flags: PoseFlags {
                 gyro_gap: self
                     .last_gyro_gap

@@ -27,9 +27,11 @@ impl Navigator {
         };
         let mut w = self.window.finish(t_end);
         self.window_start = Some(t_end);
+        self.window_start_raw_int = None;
         let (Some(a), Some(b)) = (self.history.at(t_start), self.history.at(t_end)) else {
             return;
         };
+        self.window_start_raw_int = Some(b.raw_int);
         let dt = (t_end - t_start).as_secs_f64();
         // The yaw-rate statistics the class is decided on are those of exactly the
         // interval the measurement will use. The accumulator holds the samples

@@ -112,6 +112,11 @@ pub struct GateConfig {
     pub gyro_gap_rate_sigma_dps: f64,
     /// An odometer gap longer than this is counted, s.
     pub odo_max_gap_s: f64,
+    /// A gyro sample whose rate differs from the previous one's by more than this
+    /// (within `gyro_max_gap_s`) is a spike, not the car: dropped and counted, deg/s.
+    /// A car's yaw acceleration stays under a few hundred deg/s^2, i.e. a few deg/s
+    /// between two 100 Hz samples.
+    pub gyro_max_step_dps: f64,
 }
 
 impl Default for GateConfig {
@@ -125,6 +130,7 @@ impl Default for GateConfig {
             gyro_max_gap_s: 0.2,
             gyro_gap_rate_sigma_dps: 5.0,
             odo_max_gap_s: 0.5,
+            gyro_max_step_dps: 50.0,
         }
     }
 }

@@ -15,6 +15,9 @@ pub struct InputFaults {
     pub non_finite: u32,
     /// Values no car produces: a wheel speed over 100 m/s (dropped).
     pub implausible: u32,
+    /// Gyro samples that jumped from the previous one by more than a car can turn
+    /// (`GateConfig::gyro_max_step_dps`): spikes, dropped.
+    pub gyro_spikes: u32,
     /// GPS fixes whose UTC did not advance: a frozen receiver (not used).
     pub gps_frozen: u32,
 }

@@ -331,8 +331,17 @@ impl Navigator {
             return self.pose(t);
         }
         let rate = self.gyro.rate_dps(s.raw);
-        if let Some((t_prev, _)) = self.last_gyro {
+        if let Some((t_prev, raw_prev)) = self.last_gyro {
             let dt = (s.t_valid - t_prev).as_secs_f64();
+            // A spike (a corrupted frame, a sensor glitch): the car cannot have turned
+            // that suddenly. Dropped, so the next sample bridges its interval; a
+            // lasting step is accepted once it is older than the gap limit.
+            if dt <= self.cfg.gates.gyro_max_gap_s
+                && (rate - self.gyro.rate_dps(raw_prev)).abs() > self.cfg.gates.gyro_max_step_dps
+            {
+                self.faults.gyro_spikes += 1;
+                return self.pose(t_prev);
+            }
             if dt > self.cfg.gates.gyro_max_gap_s {
                 // Bridge the gap with this sample's rate; the heading is uncertain by
                 // what the car could have turned meanwhile.

@@ -371,3 +371,51 @@ fn a_dead_gyro_degrades_the_pose_and_never_stops_it() {
     assert!(err < 5.0);
     assert!(!last.flags.gyro_gap, "the gyro is back");
 }
+
+#[test]
+fn a_gyro_spike_is_dropped_and_counted_and_leaves_the_heading_alone() {
+    // Three yaw samples at a CAN signal's top (124.6 deg/s) at 40 s of a motorway
+    // drive, GPS cut from 30 s so nothing but the gyro holds the heading.
+    let mut drive = motorway(60.0, &Sensors::default(), 73);
+    drive.events.retain(|(_, e)| match e {
+        Event::Gps(f) => f.t_valid.as_secs_f64() - 100.0 < 30.0,
+        _ => true,
+    });
+    let run_with = |spikes: bool| {
+        let mut n = nav();
+        let mut poses = Vec::new();
+        let mut hit = 0;
+        for (_, e) in &drive.events {
+            match *e {
+                Event::Gyro(mut g) => {
+                    if spikes && g.t_valid.as_secs_f64() - 100.0 >= 40.0 && hit < 3 {
+                        g.raw = 124.6;
+                        hit += 1;
+                    }
+                    poses.push(n.on_gyro(g));
+                }
+                Event::Odo(o) => n.on_odometer(o),
+                Event::Gps(f) => n.on_gps(f),
+            }
+        }
+        poses
+    };
+    let clean = run_with(false);
+    let spiked = run_with(true);
+    let (a, b) = (clean.last().unwrap(), spiked.last().unwrap());
+    let d_heading = (a.heading_deg.unwrap() - b.heading_deg.unwrap()).abs();
+    let d_pos = enu_offset(a.position.unwrap(), b.position.unwrap()).norm_m();
+    println!(
+        "3 spikes of 124.6 deg/s: {} counted, heading {d_heading:.4} deg and position \
+         {d_pos:.3} m from the clean run after 20 s, {} poses of {}",
+        b.faults.gyro_spikes,
+        spiked.len(),
+        clean.len()
+    );
+    assert_eq!(b.faults.gyro_spikes, 3);
+    assert_eq!(a.faults.gyro_spikes, 0);
+    assert_eq!(spiked.len(), clean.len(), "a pose for every sample");
+    // Without the gate: 3 x 124.6 deg/s x 10 ms = 3.7 deg.
+    assert!(d_heading < 0.01, "{d_heading} deg");
+    assert!(spiked.iter().all(|p| p.yaw_rate_dps.abs() < 50.0));
+}

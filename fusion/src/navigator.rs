@@ -88,6 +88,8 @@ pub struct Navigator {
     history: History,
     window: WindowAccumulator,
     window_start: Option<MonoTime>,
+    /// `raw_int` at `window_start` (None until a window has closed with history).
+    window_start_raw_int: Option<f64>,
     motion_class: MotionClass,
     // Integrals since start.
     gyro_yaw_deg: f64,
@@ -192,6 +194,7 @@ impl Navigator {
             history: History::new(cfg.max_turn_s + 5.0),
             window: WindowAccumulator::new(MonoTime::ZERO, cfg.classifier.zero_speed_mps),
             window_start: None,
+            window_start_raw_int: None,
             motion_class: MotionClass::GpsBlocked,
             gyro_yaw_deg: 0.0,
             raw_int: 0.0,
@@ -328,8 +331,17 @@ impl Navigator {
             return self.pose(t);
         }
         let rate = self.gyro.rate_dps(s.raw);
-        if let Some((t_prev, _)) = self.last_gyro {
+        if let Some((t_prev, raw_prev)) = self.last_gyro {
             let dt = (s.t_valid - t_prev).as_secs_f64();
+            // A spike (a corrupted frame, a sensor glitch): the car cannot have turned
+            // that suddenly. Dropped, so the next sample bridges its interval; a
+            // lasting step is accepted once it is older than the gap limit.
+            if dt <= self.cfg.gates.gyro_max_gap_s
+                && (rate - self.gyro.rate_dps(raw_prev)).abs() > self.cfg.gates.gyro_max_step_dps
+            {
+                self.faults.gyro_spikes += 1;
+                return self.pose(t_prev);
+            }
             if dt > self.cfg.gates.gyro_max_gap_s {
                 // Bridge the gap with this sample's rate; the heading is uncertain by
                 // what the car could have turned meanwhile.
@@ -360,6 +372,7 @@ impl Navigator {
         }
         if self.window_start.is_none() {
             self.window_start = Some(s.t_valid);
+            self.window_start_raw_int = Some(self.raw_int);
             self.window = WindowAccumulator::new(s.t_valid, self.cfg.classifier.zero_speed_mps);
         }
         self.last_gyro = Some((s.t_valid, s.raw));

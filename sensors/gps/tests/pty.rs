@@ -139,8 +139,10 @@ fn unplugged_receiver_is_reopened_and_the_stream_resumes() {
     let back = d.wait_log("device back after");
     let gone_s: f64 = field(&back, "gone_s").trim_matches('"').parse().unwrap();
     assert!(
-        gone_s >= 0.5 && gone_s <= t_unplug.elapsed().as_secs_f64(),
-        "gone_s {gone_s}: {back}"
+        // gone_s is logged rounded to the ms: it may read up to 0.5 ms over the truth.
+        gone_s >= 0.5 && gone_s <= t_unplug.elapsed().as_secs_f64() + 0.0005,
+        "gone_s {gone_s}, {:.3} s since the unplug: {back}",
+        t_unplug.elapsed().as_secs_f64()
     );
     let w = write_epochs(&mut master, 3..6);
     let fixes = receive(&sub, 3);

@@ -42,6 +42,16 @@ pub struct Feeder {
     pub wheel: SensorCountersV1,
     pub gyro: SensorCountersV1,
     pub poses: u64,
+    /// GPS fixes whose UTC stepped against their time of validity (by more than
+    /// [`UTC_STEP_NS`] from the fix before): a receiver's clock jumping, or an old
+    /// epoch sent again. The core uses the position as any other; this counts them.
+    pub gps_utc_steps: u64,
+    last_gps_utc_offset_ns: Option<i64>,
+    last_gps_utc_ns: Option<i64>,
+    /// When the last fix reached the core, on the data clock: its time of validity, or
+    /// the newest gyro sample's time if later (a fix arrives its latency plus its
+    /// assembly after it was valid). GPS silence is measured from here.
+    last_gps_fed: Option<MonoTime>,
     last_pose: Option<Pose>,
     last_receive_ns: i64,
     silent: u32,
@@ -57,6 +67,10 @@ impl Feeder {
             wheel: SensorCountersV1::default(),
             gyro: SensorCountersV1::default(),
             poses: 0,
+            gps_utc_steps: 0,
+            last_gps_utc_offset_ns: None,
+            last_gps_utc_ns: None,
+            last_gps_fed: None,
             last_pose: None,
             last_receive_ns: 0,
             silent: 0,
@@ -76,7 +90,7 @@ impl Feeder {
             last.is_none_or(|l| (t - l).as_ns() > span_ns(d))
         };
         let mut f = 0;
-        if late(self.ages.last_gps, GPS_FIX.spec.deadline) {
+        if late(self.last_gps_fed, GPS_FIX.spec.deadline) {
             f |= pose_flags::GPS_SILENT;
         }
         if late(self.ages.last_wheel, CAN_WHEEL.spec.deadline) {
@@ -154,8 +168,24 @@ impl Feeder {
             Input::Gps(m) => {
                 self.gps.received += 1;
                 let f = gps_input(m);
+                // A repeated UTC is a frozen receiver (the core counts it), not a step.
+                if let Some(utc) = f.utc_ns
+                    && f.utc_ns != self.last_gps_utc_ns
+                {
+                    self.last_gps_utc_ns = f.utc_ns;
+                    let offset = utc.saturating_sub(f.t_valid.as_ns());
+                    if self
+                        .last_gps_utc_offset_ns
+                        .is_some_and(|last| offset.abs_diff(last) > UTC_STEP_NS)
+                    {
+                        self.gps_utc_steps += 1;
+                    }
+                    self.last_gps_utc_offset_ns = Some(offset);
+                }
                 self.nav.on_gps(f);
                 self.ages.last_gps = Some(f.t_valid);
+                self.last_gps_fed =
+                    Some(self.ages.last_gyro.map_or(f.t_valid, |g| g.max(f.t_valid)));
                 None
             }
         }
@@ -177,6 +207,7 @@ impl Feeder {
             ..StatusV1::default()
         };
         if let Some(p) = &self.last_pose {
+            s.gps.rejected = u64::from(p.gates.position_rejected);
             s.fusion_mode = mode_byte(p.mode);
             if let Some(u) = p.utc_ns {
                 s.utc_offset_ns = u - p.t.as_ns();
@@ -197,6 +228,10 @@ impl Feeder {
         s
     }
 }
+
+/// A GPS fix's UTC minus its time of validity moving by more than this from the fix
+/// before is a UTC step (jitter of the receive time is tens of ms).
+pub const UTC_STEP_NS: u64 = 1_000_000_000;
 
 fn gyro_age_gap(last: MonoTime, t: MonoTime) -> bool {
     (t - last).as_ns() > span_ns(CAN_GYRO.spec.deadline)

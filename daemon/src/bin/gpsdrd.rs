@@ -341,6 +341,11 @@ fn main() -> anyhow::Result<()> {
         info!(path = %p.display(), "calibration saved");
     }
     let m = merger.counts();
+    // What the core would not use, and its gates' decisions (the poses carry only flags).
+    let (faults, gates) = feeder
+        .last_pose()
+        .map(|p| (p.faults, p.gates))
+        .unwrap_or_default();
     info!(
         poses = feeder.poses,
         gyro = feeder.gyro.received,
@@ -350,6 +355,14 @@ fn main() -> anyhow::Result<()> {
         expired_deadline = m.expired_deadline,
         expired_stall = m.expired_stall,
         expired_gone = m.expired_gone,
+        gps_frozen = faults.gps_frozen,
+        gps_position_rejected = gates.position_rejected,
+        gps_course_rejected = gates.course_rejected,
+        gps_reacquisitions = gates.reacquisitions,
+        gps_utc_steps = feeder.gps_utc_steps,
+        duplicate = faults.duplicate,
+        backwards = faults.backwards,
+        non_finite = faults.non_finite,
         "exit on {why}"
     );
     Ok(())

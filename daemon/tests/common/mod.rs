@@ -1,6 +1,7 @@
 //! Shared by the daemon's tests: the poses `gpsdr replay` makes, as bus messages.
 #![allow(dead_code)]
 
+pub mod live_gps;
 pub mod procs;
 
 use std::path::{Path, PathBuf};

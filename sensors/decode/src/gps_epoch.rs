@@ -127,6 +127,8 @@ pub struct EpochAssembler {
     /// Receive time of the first line since the last epoch ended.
     pending_rx: Option<MonoTime>,
     last_emitted_time: Option<NaiveTime>,
+    /// The sentences (addresses) of the epoch emitted last.
+    last_emitted_addresses: Vec<[u8; 6]>,
     learned_end: Option<CycleKey>,
     candidate_end: Option<CycleKey>,
     streak: u32,
@@ -141,6 +143,7 @@ impl EpochAssembler {
             open: None,
             pending_rx: None,
             last_emitted_time: None,
+            last_emitted_addresses: Vec::new(),
             learned_end: None,
             candidate_end: None,
             streak: 0,
@@ -208,7 +211,14 @@ impl EpochAssembler {
             let open_time = self.open.as_ref().and_then(|p| p.time);
             match open_time {
                 Some(ot) if ot != t => self.close(Close::TimeChange),
-                None if self.open.is_none() && self.last_emitted_time == Some(t) => {
+                // The time of the epoch just emitted: one of its sentences arriving
+                // late, unless that epoch had this sentence already: then it is the
+                // next cycle of a receiver whose time does not advance (frozen), a
+                // new epoch (the core tells a frozen fix by its repeated UTC).
+                None if self.open.is_none()
+                    && self.last_emitted_time == Some(t)
+                    && !self.last_emitted_addresses.contains(&address_bytes(addr)) =>
+                {
                     self.counts.late += 1;
                     return;
                 }
@@ -275,6 +285,9 @@ impl EpochAssembler {
         }
         if p.time.is_some() {
             self.last_emitted_time = p.time;
+            self.last_emitted_addresses.clear();
+            self.last_emitted_addresses
+                .extend(p.seen.iter().map(|k| k.address));
         }
         self.ready.push_back(build_fix(p));
     }
@@ -287,11 +300,16 @@ enum Close {
     Timeout,
 }
 
-fn note_key(p: &mut Partial, addr: &str) {
+fn address_bytes(addr: &str) -> [u8; 6] {
     let mut address = [0u8; 6];
     for (d, s) in address.iter_mut().zip(addr.bytes()) {
         *d = s;
     }
+    address
+}
+
+fn note_key(p: &mut Partial, addr: &str) {
+    let address = address_bytes(addr);
     let occurrence = p.seen.iter().filter(|k| k.address == address).count();
     let key = CycleKey {
         address,
@@ -544,6 +562,31 @@ mod tests {
         // cycle 12 on the fix comes out right at its VTG.
         assert_eq!(emitted_after_vtg, [false, false, true, true, true, true]);
         assert!(a.end_is_learned());
+    }
+
+    #[test]
+    fn a_frozen_receiver_s_repeated_cycles_are_epochs_and_a_straggler_is_late() {
+        let mut a = EpochAssembler::new(EpochConfig::default());
+        let mut t = 0;
+        let mut fixes = Vec::new();
+        // Cycle 10, then cycle 11 four times (the receiver froze), then cycle 12.
+        for sec in [10, 11, 11, 11, 11, 12] {
+            for l in cycle(sec) {
+                a.push_line(l.as_bytes(), ms(t));
+                t += 50;
+            }
+            t += 800;
+            a.poll(ms(t));
+            while let Some(f) = a.next_fix() {
+                fixes.push(f.time_of_day_ms().unwrap() / 1000 % 60);
+            }
+        }
+        assert_eq!(fixes, [10, 11, 11, 11, 11, 12]);
+        assert_eq!(a.counts().late, 0);
+        // A sentence the emitted epoch did not have, with its time: late.
+        let gll = crate::nmea_line::with_checksum("GPGLL,4807.038,N,01131.000,E,123512.00,A,A");
+        a.push_line(gll.as_bytes(), ms(t));
+        assert_eq!(a.counts().late, 1);
     }
 
     #[test]

@@ -28,7 +28,7 @@ fn stream_line(run: &DriveRun) -> String {
         "stream: {} poses received of {} published for {} gyro samples, largest gap {:.0} ms \
          (data clock), {} with a NaN, {} flagged GPS silent after the first fix; CAN replay {:.0} ms \
          behind its log at start, lag range {:.0}..{:.0} ms; {} epochs written ({} skipped before \
-         gpsdr-gps read)",
+         gpsdr-gps read), {} fixes fed to the core, {} of them matched to their epoch",
         f.got,
         f.poses,
         f.gyro,
@@ -40,6 +40,8 @@ fn stream_line(run: &DriveRun) -> String {
         run.delta_range_ns.1 as f64 * 1e-6,
         run.written.len(),
         run.skipped_at_start,
+        run.fixes().len(),
+        run.fixes().iter().filter(|f| f.2.is_some()).count(),
     )
 }
 
@@ -101,21 +103,9 @@ type Fix = (f64, u32, u8, Option<Written>, f64);
 fn fix_flags(run: &DriveRun) -> Vec<Fix> {
     run.fixes()
         .into_iter()
-        .map(|(i, t)| {
-            // Its epoch: written at its time of validity plus the 0.2 s latency.
-            let w = run
-                .written
-                .iter()
-                .min_by_key(|w| ((w.t_s - 0.2 - t).abs() * 1e6) as i64)
-                .filter(|w| (w.t_s - 0.2 - t).abs() < 0.1)
-                .cloned();
-            (
-                t,
-                run.poses[i].flags,
-                run.poses[i].fusion_mode,
-                w,
-                run.step_m(i),
-            )
+        .map(|(i, t, w)| {
+            let p = &run.poses[i];
+            (t, p.flags, p.fusion_mode, w.cloned(), run.step_m(i))
         })
         .collect()
 }
@@ -244,10 +234,11 @@ fn a_frozen_receiver_is_detected_its_fixes_unused_dead_reckoning_until_it_recove
         end_pose.lon_deg,
     );
     let core_frozen = num(&run.daemon_exit, "gps_frozen");
+    let utc_steps = num(&run.daemon_exit, "gps_utc_steps");
     println!(
         "FIGURES frozen receiver, {freeze_s}..{thaw_s} s of the drive: {written_frozen} frozen epochs written, \
          {} fixes reached the core ({core_frozen} counted frozen by the core, all flagged GPS_FROZEN: \
-         {all_flagged}); last good epoch received at {last_good_t:.2} s, DR only from {dr_at:.2} s; \
+         {all_flagged}; {utc_steps} counted as UTC steps); last good epoch received at {last_good_t:.2} s, DR only from {dr_at:.2} s; \
          {dr_frozen} of {} poses from 2 s into the freeze say DR only + GPS_FROZEN (not GPS_SILENT); \
          the pose ran {:.0} m from the frozen position; error against truth: max {err_before:.2} m \
          before, {err_frozen:.2} m during the freeze (at {err_frozen_t:.1} s), {err_after:.2} m from 3 s \
@@ -275,6 +266,7 @@ fn a_frozen_receiver_is_detected_its_fixes_unused_dead_reckoning_until_it_recove
         "the core counted each frozen fix"
     );
     assert!(all_flagged, "each frozen fix flagged GPS_FROZEN");
+    assert_eq!(utc_steps, 0, "a frozen UTC is not a UTC step");
     let odd: Vec<_> = during
         .iter()
         .filter(|p| {

@@ -382,7 +382,7 @@ pub struct EpochCtx<'a> {
 pub struct Written {
     pub k: usize,
     pub t_s: f64,
-    /// Monotonic time of the write, ns.
+    /// Monotonic time just before the write, ns.
     pub mono_ns: i64,
     pub bodies: Vec<String>,
 }
@@ -400,6 +400,8 @@ pub struct DriveRun {
     pub delta_ns: i64,
     /// The lag's range over the run, ns (its schedule restarts after stalls).
     pub delta_range_ns: (i64, i64),
+    /// gpsdr-gps's configured latency, ns.
+    pub latency_ns: i64,
     pub t0_boot_s: f64,
     pub gps_exit: String,
     pub daemon_exit: String,
@@ -416,15 +418,23 @@ impl DriveRun {
         (t_ns - self.shift_ns) as f64 * 1e-9
     }
 
-    /// (index of the pose after it, drive time of the fix) for each fix the daemon fed
-    /// the core, seen as the pose's GPS age dropping.
-    pub fn fixes(&self) -> Vec<(usize, f64)> {
+    /// (index of the pose after it, drive time of the fix, the epoch written for it)
+    /// for each fix the daemon fed the core, seen as the pose's GPS age dropping. The
+    /// epoch: the one whose write time minus gpsdr-gps's latency is the fix's time of
+    /// validity (within 50 ms: the read follows the write at once).
+    pub fn fixes(&self) -> Vec<(usize, f64, Option<&Written>)> {
         let mut out = Vec::new();
         let mut last_age = i64::MAX;
         for (i, p) in self.poses.iter().enumerate() {
             let has = p.valid_mask & gpsdr_ipc_types::pose::pose_valid::AGE_GPS != 0;
             if has && p.age_gps_ns < last_age {
-                out.push((i, self.t_s(p) - p.age_gps_ns as f64 * 1e-9));
+                let t_valid_ns = p.t_valid_ns - p.age_gps_ns;
+                let w = self
+                    .written
+                    .iter()
+                    .min_by_key(|w| (w.mono_ns - self.latency_ns - t_valid_ns).abs())
+                    .filter(|w| (w.mono_ns - self.latency_ns - t_valid_ns).abs() < 50_000_000);
+                out.push((i, self.t_s(p) - p.age_gps_ns as f64 * 1e-9, w));
             }
             last_age = if has { p.age_gps_ns } else { i64::MAX };
         }
@@ -474,7 +484,7 @@ impl DriveRun {
         (gap, self.poses.iter().filter(|p| p.has_null).count())
     }
 
-    /// Gyro samples in the replayed CAN log (one pose each, expected).
+    /// The last status message `gpsdr sub fusion/status` printed.
     pub fn last_status(&self) -> &serde_json::Value {
         self.statuses.last().expect("a status message")
     }
@@ -667,6 +677,7 @@ pub fn run_drive(
             std::thread::sleep(Duration::from_nanos((due_ns - now) as u64));
         }
         let bodies = fault(&EpochCtx { k, t_s, all: &all }, e);
+        let mono_ns = monotonic_now().as_ns();
         if !bodies.is_empty() {
             master.write_all(&Epoch::bytes(&bodies)).unwrap();
             master.flush().unwrap();
@@ -674,7 +685,7 @@ pub fn run_drive(
         written.push(Written {
             k,
             t_s,
-            mono_ns: monotonic_now().as_ns(),
+            mono_ns,
             bodies,
         });
         for p in pose_rx.try_iter() {
@@ -724,6 +735,7 @@ pub fn run_drive(
         shift_ns,
         delta_ns,
         delta_range_ns: delta_range,
+        latency_ns: latency_ms * 1_000_000,
         t0_boot_s: t0,
         gps_exit,
         daemon_exit,

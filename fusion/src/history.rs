@@ -33,9 +33,56 @@ pub struct HistoryEntry {
     pub position: Option<Geodetic>,
 }
 
+/// A correction made by [`History::correct`], kept until every entry it applies to is
+/// gone: entries are corrected when they are read, not when the correction is made.
+#[derive(Clone, Copy, Debug)]
+struct Correction {
+    /// Its place in the order corrections were made (0, 1, 2, ...).
+    seq: u64,
+    /// The push index of the first entry it applies to; it applies to that entry and to
+    /// every later one that was already in the history when it was made.
+    first_index: u64,
+    d_heading_deg: f64,
+    shift: Enu,
+}
+
+impl Correction {
+    /// The correction applied to one entry: exactly what an eager rewrite of the entry
+    /// would have done at the time of the correction.
+    fn apply(&self, e: &mut HistoryEntry) {
+        if let Some(h) = e.heading_deg.as_mut() {
+            *h = wrap_deg_360(*h + self.d_heading_deg);
+        }
+        if let Some(p) = e.position.as_mut() {
+            let mut t = crate::geodesy::GeoTrack::new(*p, 0.0);
+            t.shift(self.shift);
+            *p = t.position;
+        }
+    }
+}
+
+/// An entry as pushed, with what it takes to correct it when it is read.
+#[derive(Clone, Copy, Debug)]
+struct Slot {
+    entry: HistoryEntry,
+    /// Its push index (0, 1, 2, ... over the history's life).
+    index: u64,
+    /// How many corrections had been made when it was pushed: those are already in it.
+    corrections_before: u64,
+}
+
+/// The history. A correction (after every GPS fix and heading update) applies to every
+/// entry of the last few seconds; rewriting them all each time (a geodetic shift per
+/// entry) was 40 % of the core's time, so corrections are logged instead and applied,
+/// in the order they were made, to the few entries that are read again. The values
+/// read are bit for bit those of the eager rewrite.
 #[derive(Clone, Debug)]
 pub struct History {
-    entries: VecDeque<HistoryEntry>,
+    entries: VecDeque<Slot>,
+    /// Oldest first; only those some entry still needs.
+    corrections: VecDeque<Correction>,
+    pushed: u64,
+    corrections_made: u64,
     span_ns: i64,
 }
 
@@ -43,28 +90,62 @@ impl History {
     pub fn new(span_s: f64) -> Self {
         History {
             entries: VecDeque::new(),
+            corrections: VecDeque::new(),
+            pushed: 0,
+            corrections_made: 0,
             span_ns: (span_s * 1e9) as i64,
         }
     }
 
     pub fn push(&mut self, e: HistoryEntry) {
-        self.entries.push_back(e);
+        self.entries.push_back(Slot {
+            entry: e,
+            index: self.pushed,
+            corrections_before: self.corrections_made,
+        });
+        self.pushed += 1;
         while let Some(front) = self.entries.front() {
-            if e.t.as_ns() - front.t.as_ns() > self.span_ns && self.entries.len() > 2 {
+            if e.t.as_ns() - front.entry.t.as_ns() > self.span_ns && self.entries.len() > 2 {
                 self.entries.pop_front();
             } else {
                 break;
             }
         }
+        // A correction made before the oldest entry was pushed applies to no entry left.
+        let oldest_needs = self
+            .entries
+            .front()
+            .map_or(u64::MAX, |s| s.corrections_before);
+        while self
+            .corrections
+            .front()
+            .is_some_and(|c| c.seq < oldest_needs)
+        {
+            self.corrections.pop_front();
+        }
     }
 
-    pub fn latest(&self) -> Option<&HistoryEntry> {
-        self.entries.back()
+    /// The entry with every correction made since it was pushed that applies to it.
+    fn resolve(&self, slot: &Slot) -> HistoryEntry {
+        let mut e = slot.entry;
+        let start = self
+            .corrections
+            .partition_point(|c| c.seq < slot.corrections_before);
+        for c in self.corrections.range(start..) {
+            if c.first_index <= slot.index {
+                c.apply(&mut e);
+            }
+        }
+        e
+    }
+
+    pub fn latest(&self) -> Option<HistoryEntry> {
+        self.entries.back().map(|s| self.resolve(s))
     }
 
     /// True if `t` lies within the history (between its oldest and newest entries).
     pub fn covers(&self, t: MonoTime) -> bool {
-        matches!((self.entries.front(), self.entries.back()), (Some(a), Some(b)) if a.t <= t && t <= b.t)
+        matches!((self.entries.front(), self.entries.back()), (Some(a), Some(b)) if a.entry.t <= t && t <= b.entry.t)
     }
 
     /// The state at `t`, linearly interpolated between the two entries around it;
@@ -74,14 +155,17 @@ impl History {
         if n == 0 {
             return None;
         }
-        let i = self.entries.partition_point(|e| e.t <= t);
+        let i = self.entries.partition_point(|s| s.entry.t <= t);
         if i == 0 {
-            return self.entries.front().copied();
+            return self.entries.front().map(|s| self.resolve(s));
         }
         if i == n {
-            return self.entries.back().copied();
+            return self.entries.back().map(|s| self.resolve(s));
         }
-        let (a, b) = (self.entries[i - 1], self.entries[i]);
+        let (a, b) = (
+            self.resolve(&self.entries[i - 1]),
+            self.resolve(&self.entries[i]),
+        );
         let span = (b.t - a.t).as_ns();
         if span <= 0 {
             return Some(b);
@@ -116,21 +200,26 @@ impl History {
     /// Apply a correction to the entries from `since` on: heading by `d_heading_deg`,
     /// position by `shift` (ENU metres), so later look-ups see the corrected past. Older
     /// entries keep their heading and position (only their integrals are still used).
+    /// Entries pushed later are not touched (they are made from the corrected state).
     pub fn correct(&mut self, since: MonoTime, d_heading_deg: f64, shift: Enu) {
-        let first = self.entries.partition_point(|e| e.t < since);
-        for e in self.entries.range_mut(first..) {
-            if let Some(h) = e.heading_deg.as_mut() {
-                *h = wrap_deg_360(*h + d_heading_deg);
-            }
-            if let Some(p) = e.position.as_mut() {
-                let mut t = crate::geodesy::GeoTrack::new(*p, 0.0);
-                t.shift(shift);
-                *p = t.position;
-            }
-        }
+        let first = self.entries.partition_point(|s| s.entry.t < since);
+        let Some(slot) = self.entries.get(first) else {
+            return; // no entry from `since` on
+        };
+        self.corrections.push_back(Correction {
+            seq: self.corrections_made,
+            first_index: slot.index,
+            d_heading_deg,
+            shift,
+        });
+        self.corrections_made += 1;
     }
 
     pub fn clear(&mut self) {
         self.entries.clear();
+        self.corrections.clear();
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -228,7 +228,14 @@ impl GeoTrack {
 
 /// Longitude wrapped into [-180, 180).
 pub fn wrap_lon_deg(lon_deg: f64) -> f64 {
-    (lon_deg + 180.0).rem_euclid(360.0) - 180.0
+    let x = lon_deg + 180.0;
+    // rem_euclid is the identity on [0, 360), and a software fmod: skip it there.
+    let w = if (0.0..360.0).contains(&x) {
+        x
+    } else {
+        x.rem_euclid(360.0)
+    };
+    w - 180.0
 }
 
 #[cfg(test)]

@@ -84,6 +84,11 @@ impl EnuVelocity {
 
 /// An angle in degrees wrapped into [0, 360).
 pub fn wrap_deg_360(deg: f64) -> f64 {
+    // rem_euclid is the identity on [0, 360) (-0.0 included), and a software fmod: skip
+    // it there (every dead-reckoning step wraps a heading that is almost always inside).
+    if (0.0..360.0).contains(&deg) {
+        return deg;
+    }
     let w = deg.rem_euclid(360.0);
     // rem_euclid can return 360.0 for tiny negative inputs through rounding.
     if w >= 360.0 { 0.0 } else { w }
@@ -149,6 +154,35 @@ mod tests {
         assert_eq!(heading_diff_deg(5.0, 355.0), 10.0);
         assert_eq!(heading_diff_deg(355.0, 5.0), -10.0);
         assert_eq!(wrap_deg_360(-1e-18), 0.0);
+    }
+
+    /// The short cut inside [0, 360) gives the bits `rem_euclid` gave, -0.0 and the
+    /// edges included.
+    #[test]
+    fn wrapping_bit_for_bit_as_rem_euclid() {
+        let slow = |d: f64| {
+            let w = d.rem_euclid(360.0);
+            if w >= 360.0 { 0.0 } else { w }
+        };
+        let mut v = vec![
+            0.0,
+            -0.0,
+            360.0,
+            -360.0,
+            359.999_999_999_999_94,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            1e-300,
+            720.5,
+        ];
+        v.extend((-2_000..2_000).map(|i| i as f64 * 0.371_3));
+        for d in v {
+            assert_eq!(wrap_deg_360(d).to_bits(), slow(d).to_bits(), "{d:e}");
+            let lon = crate::geodesy::wrap_lon_deg(d);
+            let lon_slow = (d + 180.0).rem_euclid(360.0) - 180.0;
+            assert_eq!(lon.to_bits(), lon_slow.to_bits(), "lon {d:e}");
+        }
+        assert!(wrap_deg_360(f64::NAN).is_nan());
     }
 
     #[test]

@@ -48,7 +48,7 @@ impl Geodetic {
 /// Radius of curvature in the meridian (north-south), metres.
 pub fn meridian_radius_m(lat_deg: f64) -> f64 {
     let s = lat_deg.to_radians().sin();
-    WGS84_A_M * (1.0 - WGS84_E2) / (1.0 - WGS84_E2 * s * s).powf(1.5)
+    meridian_radius_from_sin_m(s)
 }
 
 /// Radius of curvature in the prime vertical (east-west), metres.
@@ -56,6 +56,66 @@ pub fn prime_vertical_radius_m(lat_deg: f64) -> f64 {
     let s = lat_deg.to_radians().sin();
     WGS84_A_M / (1.0 - WGS84_E2 * s * s).sqrt()
 }
+
+/// `a (1 - e^2) / (1 - e^2 sin^2)^1.5`, the power as `x sqrt(x)`: within an ulp or two
+/// of `powf(1.5)` and several times cheaper.
+fn meridian_radius_from_sin_m(sin_lat: f64) -> f64 {
+    let x = 1.0 - WGS84_E2 * sin_lat * sin_lat;
+    WGS84_A_M * (1.0 - WGS84_E2) / (x * x.sqrt())
+}
+
+/// How far [`LatTerms::near`] carries a latitude's sine and cosine by series instead of
+/// computing them anew, radians (about 64 m): the terms left out are below 1e-21.
+const NEAR_LAT_RAD: f64 = 1e-5;
+
+/// A latitude's sine and cosine and what follows from them: what one dead-reckoning
+/// step needs at its start and midpoint latitudes, which are micro-degrees apart.
+#[derive(Clone, Copy, Debug)]
+struct LatTerms {
+    lat_deg: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl LatTerms {
+    fn new(lat_deg: f64) -> Self {
+        let (sin, cos) = lat_deg.to_radians().sin_cos();
+        LatTerms { lat_deg, sin, cos }
+    }
+
+    /// The terms at `lat_deg`, from these by the angle-addition formulas with the
+    /// small angle's sine and cosine as series (exact to the last bit or two within
+    /// [`NEAR_LAT_RAD`]); computed anew farther away.
+    fn near(&self, lat_deg: f64) -> Self {
+        let d = (lat_deg - self.lat_deg).to_radians();
+        if d.abs() > NEAR_LAT_RAD || d.is_nan() {
+            return LatTerms::new(lat_deg);
+        }
+        let (sd, cd) = small_sin_cos(d);
+        LatTerms {
+            lat_deg,
+            sin: self.sin * cd + self.cos * sd,
+            cos: self.cos * cd - self.sin * sd,
+        }
+    }
+
+    /// (meridian, prime vertical) radii of curvature, metres.
+    fn radii_m(&self) -> (f64, f64) {
+        let x = 1.0 - WGS84_E2 * self.sin * self.sin;
+        let w = x.sqrt();
+        (WGS84_A_M * (1.0 - WGS84_E2) / (x * w), WGS84_A_M / w)
+    }
+}
+
+/// sin and cos of an angle of at most [`NEAR_LAT_RAD`] (or [`NEAR_HEADING_RAD`]) by their
+/// series, to well below an ulp.
+fn small_sin_cos(d_rad: f64) -> (f64, f64) {
+    let d2 = d_rad * d_rad;
+    (d_rad * (1.0 - d2 / 6.0), 1.0 - 0.5 * d2)
+}
+
+/// How far a step's heading is turned by series instead of a new `sin_cos`, radians.
+const NEAR_HEADING_RAD: f64 = 1e-5;
 
 pub fn geodetic_to_ecef(p: Geodetic) -> Ecef {
     let (slat, clat) = p.lat_deg.to_radians().sin_cos();
@@ -189,40 +249,59 @@ impl GeoTrack {
     /// the midpoint latitude, so the step is second-order accurate.
     pub fn advance(&mut self, distance_m: f64, turn_deg: f64) {
         // First pass: the step's meridian convergence from the heading before it; second
-        // pass: the step along the midpoint heading, which includes half of it.
+        // pass: the step along the midpoint heading, which includes half of it. The
+        // second pass's heading and latitudes are within micro-degrees of the first's, so
+        // their sines and cosines are carried over by series (LatTerms::near) rather
+        // than computed anew: one sin_cos of the heading and one of the latitude a step.
         let h_turned = self.heading_deg + 0.5 * turn_deg;
-        let (_, conv0_deg) = self.increments(distance_m, h_turned);
-        let (d_geo, convergence_deg) = self.increments(distance_m, h_turned + 0.5 * conv0_deg);
+        let lat0 = LatTerms::new(self.position.lat_deg);
+        let m0 = meridian_radius_from_sin_m(lat0.sin) + self.position.h_m;
+        let (sin_h, cos_h) = h_turned.to_radians().sin_cos();
+        let (_, conv0_deg) = self.increments(distance_m, (sin_h, cos_h), &lat0, m0);
+        let turn_rad = (0.5 * conv0_deg).to_radians();
+        let (sin_h, cos_h) = if turn_rad.abs() <= NEAR_HEADING_RAD {
+            let (sd, cd) = small_sin_cos(turn_rad);
+            (sin_h * cd + cos_h * sd, cos_h * cd - sin_h * sd)
+        } else {
+            (h_turned + 0.5 * conv0_deg).to_radians().sin_cos()
+        };
+        let (d_geo, convergence_deg) = self.increments(distance_m, (sin_h, cos_h), &lat0, m0);
         self.position.lat_deg += d_geo.0;
         self.position.lon_deg = wrap_lon_deg(self.position.lon_deg + d_geo.1);
         self.heading_deg = wrap_deg_360(self.heading_deg + turn_deg + convergence_deg);
     }
 
     /// (dlat_deg, dlon_deg) and the meridian convergence in degrees for a step of
-    /// `distance_m` along `heading_deg`, with the radii at the step's midpoint latitude.
-    fn increments(&self, distance_m: f64, heading_deg: f64) -> ((f64, f64), f64) {
-        let d = Enu::along_heading(heading_deg, distance_m);
+    /// `distance_m` along the heading whose (sin, cos) is `heading`, with the radii at the
+    /// step's midpoint latitude; `lat0` and `m0_m` (meridian radius plus height) are the
+    /// start's.
+    fn increments(
+        &self,
+        distance_m: f64,
+        (sin_h, cos_h): (f64, f64),
+        lat0: &LatTerms,
+        m0_m: f64,
+    ) -> ((f64, f64), f64) {
+        let d = Enu::new(distance_m * sin_h, distance_m * cos_h);
         let h = self.position.h_m;
-        let lat0 = self.position.lat_deg;
-        let lat_mid = lat0 + 0.5 * (d.north_m / (meridian_radius_m(lat0) + h)).to_degrees();
-        let m = meridian_radius_m(lat_mid) + h;
-        let n = prime_vertical_radius_m(lat_mid) + h;
-        let lat_mid_rad = lat_mid.to_radians();
-        let dlat_deg = (d.north_m / m).to_degrees();
-        let dlon_deg = (d.east_m / (n * lat_mid_rad.cos())).to_degrees();
-        let convergence_deg = (d.east_m * lat_mid_rad.tan() / n).to_degrees();
-        ((dlat_deg, dlon_deg), convergence_deg)
+        let lat_mid = lat0.lat_deg + 0.5 * (d.north_m / m0_m).to_degrees();
+        let mid = lat0.near(lat_mid);
+        let (m, n) = mid.radii_m();
+        let dlat_deg = (d.north_m / (m + h)).to_degrees();
+        let dlon_rad = d.east_m / ((n + h) * mid.cos);
+        // d_east tan(lat) / N = dlon sin(lat).
+        let convergence_deg = (dlon_rad * mid.sin).to_degrees();
+        ((dlat_deg, dlon_rad.to_degrees()), convergence_deg)
     }
 
     /// Shift the position by a small ENU correction (e.g. a position-filter update).
     pub fn shift(&mut self, correction: Enu) {
-        let lat = self.position.lat_deg;
-        let m = meridian_radius_m(lat) + self.position.h_m;
-        let n = prime_vertical_radius_m(lat) + self.position.h_m;
+        let lat = LatTerms::new(self.position.lat_deg);
+        let (m, n) = lat.radii_m();
+        let (m, n) = (m + self.position.h_m, n + self.position.h_m);
         self.position.lat_deg += (correction.north_m / m).to_degrees();
-        self.position.lon_deg = wrap_lon_deg(
-            self.position.lon_deg + (correction.east_m / (n * lat.to_radians().cos())).to_degrees(),
-        );
+        self.position.lon_deg =
+            wrap_lon_deg(self.position.lon_deg + (correction.east_m / (n * lat.cos)).to_degrees());
     }
 }
 

@@ -160,3 +160,98 @@ fn longitude_wraps_at_the_antimeridian() {
     assert!(t.position.lon_deg < -179.99, "{}", t.position.lon_deg);
     assert!((wrap_lon_deg(180.0) + 180.0).abs() < 1e-12);
 }
+
+/// The step as it was written first: every sine, cosine, tangent and `powf(1.5)`
+/// computed directly at the latitude and heading it is needed at.
+fn advance_direct(t: &mut GeoTrack, distance_m: f64, turn_deg: f64) {
+    let increments = |t: &GeoTrack, heading_deg: f64| {
+        let d = Enu::along_heading(heading_deg, distance_m);
+        let h = t.position.h_m;
+        let r_m = |lat: f64| {
+            let s = lat.to_radians().sin();
+            WGS84_A_M * (1.0 - WGS84_E2) / (1.0 - WGS84_E2 * s * s).powf(1.5)
+        };
+        let lat0 = t.position.lat_deg;
+        let lat_mid = lat0 + 0.5 * (d.north_m / (r_m(lat0) + h)).to_degrees();
+        let m = r_m(lat_mid) + h;
+        let n = prime_vertical_radius_m(lat_mid) + h;
+        let lat_rad = lat_mid.to_radians();
+        let dlat = (d.north_m / m).to_degrees();
+        let dlon = (d.east_m / (n * lat_rad.cos())).to_degrees();
+        ((dlat, dlon), (d.east_m * lat_rad.tan() / n).to_degrees())
+    };
+    let h_turned = t.heading_deg + 0.5 * turn_deg;
+    let (_, conv0) = increments(t, h_turned);
+    let (d, conv) = increments(t, h_turned + 0.5 * conv0);
+    t.position.lat_deg += d.0;
+    t.position.lon_deg = wrap_lon_deg(t.position.lon_deg + d.1);
+    t.heading_deg = wrap_deg_360(t.heading_deg + turn_deg + conv);
+}
+
+/// The step's cheap forms (x sqrt(x) for the power, the midpoint's sine and cosine by
+/// series from the start's, the tangent as sine over cosine) against the direct ones:
+/// 100 km of town driving at three latitudes, 100 steps a second, never a micrometre
+/// apart.
+#[test]
+fn the_cheap_step_follows_the_direct_one_to_a_micrometre_over_100_km() {
+    for lat in [-33.9, 37.5, 69.6] {
+        let start = GeoTrack::new(Geodetic::new(lat, 179.99, 40.0), 10.0);
+        let (mut cheap, mut direct) = (start, start);
+        let mut max_m: f64 = 0.0;
+        let mut max_deg: f64 = 0.0;
+        for k in 0..1_000_000u32 {
+            // 0.1 m steps; turns of up to 20 deg/s, a corner every few seconds, stops.
+            let phase = (k / 300) % 7;
+            let dist = if phase == 6 { 0.0 } else { 0.1 };
+            let turn = match phase {
+                2 => 0.2,
+                4 => -0.15,
+                _ => 0.0,
+            };
+            cheap.advance(dist, turn);
+            advance_direct(&mut direct, dist, turn);
+            if k % 1000 == 0 {
+                max_m = max_m.max(enu_offset(direct.position, cheap.position).norm_m());
+                max_deg = max_deg.max(
+                    crate::units::heading_diff_deg(cheap.heading_deg, direct.heading_deg).abs(),
+                );
+            }
+        }
+        println!("lat {lat}: cheap vs direct step: {max_m:.2e} m, {max_deg:.2e} deg");
+        assert!(max_m < 1e-6, "lat {lat}: {max_m} m apart");
+        assert!(max_deg < 1e-9, "lat {lat}: {max_deg} deg apart");
+    }
+}
+
+#[test]
+fn nearby_latitude_terms_match_direct_ones_to_an_ulp_or_two() {
+    for lat0 in [-60.0, -0.3, 0.0, 12.5, 37.5, 45.0, 80.0] {
+        let base = LatTerms::new(lat0);
+        for i in -100..=100 {
+            let lat = lat0 + (i as f64 / 100.0) * NEAR_LAT_RAD.to_degrees();
+            let (near, direct) = (base.near(lat), LatTerms::new(lat));
+            assert!(
+                (near.sin - direct.sin).abs() <= 4.0 * f64::EPSILON,
+                "sin {lat}"
+            );
+            assert!(
+                (near.cos - direct.cos).abs() <= 4.0 * f64::EPSILON,
+                "cos {lat}"
+            );
+            let (m, n) = near.radii_m();
+            let rel = |a: f64, b: f64| ((a - b) / b).abs();
+            let m_pow = {
+                let s = lat.to_radians().sin();
+                WGS84_A_M * (1.0 - WGS84_E2) / (1.0 - WGS84_E2 * s * s).powf(1.5)
+            };
+            assert!(rel(m, m_pow) < 8.0 * f64::EPSILON, "M {lat}");
+            assert!(
+                rel(n, prime_vertical_radius_m(lat)) < 8.0 * f64::EPSILON,
+                "N {lat}"
+            );
+        }
+        // Farther away the terms are computed anew.
+        let far = base.near(lat0 + 1.0);
+        assert_eq!(far.sin.to_bits(), LatTerms::new(lat0 + 1.0).sin.to_bits());
+    }
+}

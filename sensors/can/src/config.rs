@@ -50,6 +50,8 @@ pub struct Config {
     pub mapping: PathBuf,
     /// Socket receive buffer asked for (SO_RCVBUFFORCE as root, else SO_RCVBUF).
     pub rcvbuf_bytes: u32,
+    /// Unused since the loop sleeps until a frame or a stop request (wake.rs); still
+    /// read and checked so that files written for older versions load.
     pub read_timeout: Duration,
     pub reopen_backoff_min: Duration,
     pub reopen_backoff_max: Duration,
@@ -132,7 +134,8 @@ impl Config {
              mapping = {mapping:?}\n\
              # Socket receive buffer (about 1 KiB of it per frame): bursts must fit.\n\
              rcvbuf_bytes = {rcvbuf}\n\
-             # A read waits at most this long (10..=1000): also the reaction time to SIGTERM.\n\
+             # Unused (10..=1000, kept so older files load): the reader sleeps until a frame,\n\
+             # SIGTERM or its next status line or watchdog ping.\n\
              read_timeout_ms = {rt}\n\
              reopen_backoff_min_ms = {bmin}\n\
              reopen_backoff_max_ms = {bmax}\n\

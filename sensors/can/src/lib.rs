@@ -22,11 +22,10 @@ pub mod config;
 pub mod record;
 pub mod replay;
 pub mod rx;
+pub mod wake;
 
 use std::os::fd::AsRawFd;
 use std::path::Path;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
@@ -48,6 +47,7 @@ pub use config::Config;
 use gpsdr_ipc_types::bus::SeqCounter;
 use record::CanRecorder;
 use rx::{Rx, RxFrame};
+use wake::{StopRequest, Wake};
 
 /// Loads a mapping and the DBC it names (relative to the mapping file).
 pub fn load_mapping(path: &Path) -> anyhow::Result<CarMapping> {
@@ -398,7 +398,7 @@ fn open_iface(cfg: &Config, ids: &[u32]) -> std::io::Result<CanSocket> {
 pub fn run(
     cfg: &Config,
     bus: &Bus,
-    stop: Arc<AtomicBool>,
+    stop: &StopRequest,
     record: Option<&Path>,
 ) -> anyhow::Result<Counts> {
     let mut recorder = match record {
@@ -441,7 +441,7 @@ pub fn run(
     let mut notifier = Notifier::from_env().context("$NOTIFY_SOCKET")?;
     notifier.ready(&format!("reading {}", cfg.interface));
 
-    while !stop.load(Ordering::Relaxed) {
+    while !stop.is_requested() {
         notifier.main_loop_tick();
         let now = Instant::now();
         if !cfg.status_interval.is_zero() && now >= next_status {
@@ -454,6 +454,13 @@ pub fn run(
             };
             info!("status: interface {state}; {}", c.line());
         }
+        // The loop's own next deadline: the status line, the watchdog's next ping. Until
+        // then it sleeps unless a frame or a stop request comes (wake.rs).
+        let mut deadline = (!cfg.status_interval.is_zero()).then_some(next_status);
+        if let Some(every) = notifier.ping_interval() {
+            deadline = Some(deadline.map_or(now + every, |d| d.min(now + every)));
+        }
+        let until = |d: Option<Instant>| d.map(|d| d.saturating_duration_since(now));
         match &mut iface {
             Iface::Gone {
                 since,
@@ -462,7 +469,8 @@ pub fn run(
                 was_open,
             } => {
                 if now < *next_try {
-                    std::thread::sleep((*next_try - now).min(cfg.read_timeout));
+                    let d = deadline.map_or(*next_try, |d| d.min(*next_try));
+                    wake::wait(None, stop, until(Some(d))).context("waiting for a stop request")?;
                     continue;
                 }
                 match open_iface(cfg, &ids) {
@@ -499,9 +507,9 @@ pub fn run(
             }
             Iface::Open(o) => {
                 let fd = o.sock.as_raw_fd();
-                let failed = match rx::wait_readable(fd, cfg.read_timeout) {
-                    Ok(false) => None,
-                    Ok(true) => {
+                let failed = match wake::wait(Some(fd), stop, until(deadline)) {
+                    Ok(Wake::Timeout | Wake::Stop) => None,
+                    Ok(Wake::Readable) => {
                         let r = drain(fd, o, &mut dec, &mut c, max_age, &mut outs, &mut recorder);
                         for m in outs.drain(..) {
                             let r = match m {

@@ -2,12 +2,12 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use anyhow::Context;
 use clap::Parser;
 use gpsdr_can::replay::ReplayOptions;
+use gpsdr_can::wake::StopRequest;
 use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::process::{ProcessArgs, init_logging};
 
@@ -59,10 +59,10 @@ fn main() -> anyhow::Result<()> {
         return Ok(());
     }
     init_logging();
-    let stop = Arc::new(AtomicBool::new(false));
+    // SIGINT/SIGTERM set the flag and wake the main loop's poll (gpsdr_can::wake).
+    let stop = Arc::new(StopRequest::new().context("creating the stop eventfd")?);
     let s = stop.clone();
-    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed))
-        .context("installing the SIGINT/SIGTERM handler")?;
+    ctrlc::set_handler(move || s.request()).context("installing the SIGINT/SIGTERM handler")?;
     let bus = Bus::open("gpsdr-can", &args.process.bus_config()).context("opening the bus")?;
     match args.replay {
         Some(path) => {
@@ -74,10 +74,10 @@ fn main() -> anyhow::Result<()> {
                 linger: Duration::from_millis(500),
                 ifaces: args.replay_iface,
             };
-            gpsdr_can::replay::replay(&cfg, &bus, stop, &opts)?;
+            gpsdr_can::replay::replay(&cfg, &bus, stop.flag(), &opts)?;
         }
         None => {
-            gpsdr_can::run(&cfg, &bus, stop, args.record.as_deref())?;
+            gpsdr_can::run(&cfg, &bus, &stop, args.record.as_deref())?;
         }
     }
     Ok(())

@@ -10,6 +10,7 @@
 //! | `gpsdrd` | iceoryx2 | the real `gpsdrd` binary |
 //! | `uds-relay` | Unix seqpacket | the bare relay over sockets |
 //! | `uds-gpsdr` | Unix seqpacket | gpsdr's merge + core over sockets (`relay_uds`) |
+//! | `can-gpsdrd` | iceoryx2 | `gpsdrd`, fed by the real sensor readers: `gpsdr-can --replay` and `gpsdr-gps --replay` at real time instead of the bench's publisher |
 //!
 //! and `stall` is the spinning stall meter alone.
 
@@ -32,6 +33,8 @@ pub enum Middle {
     Gpsdrd,
     UdsRelay,
     UdsGpsdr,
+    /// gpsdrd with `gpsdr-can --replay` and `gpsdr-gps --replay` as the publishers.
+    CanGpsdrd,
 }
 
 impl Middle {
@@ -41,11 +44,16 @@ impl Middle {
             Middle::Gpsdrd => "gpsdrd",
             Middle::UdsRelay => "uds-relay",
             Middle::UdsGpsdr => "uds-gpsdr",
+            Middle::CanGpsdrd => "can-gpsdrd",
         }
     }
 
     fn uds(self) -> bool {
         matches!(self, Middle::UdsRelay | Middle::UdsGpsdr)
+    }
+
+    fn gpsdrd(self) -> bool {
+        matches!(self, Middle::Gpsdrd | Middle::CanGpsdrd)
     }
 }
 
@@ -82,7 +90,10 @@ pub fn parse_kind(s: &str) -> Result<RunKind> {
         "gpsdrd" => Middle::Gpsdrd,
         "uds-relay" => Middle::UdsRelay,
         "uds-gpsdr" => Middle::UdsGpsdr,
-        _ => bail!("unknown layout {name:?}: relay, gpsdrd, uds-relay, uds-gpsdr or stall"),
+        "can-gpsdrd" => Middle::CanGpsdrd,
+        _ => bail!(
+            "unknown layout {name:?}: relay, gpsdrd, uds-relay, uds-gpsdr, can-gpsdrd or stall"
+        ),
     };
     // The pose service takes 8 subscribers (the table), and the relay's hello queue 16.
     if !(1..=8).contains(&subs) {
@@ -207,7 +218,7 @@ fn run_layout(
                 a.extend(bus_args.clone());
                 Proc::spawn("relay", &o.exe, &a, &dir)?
             }
-            Middle::Gpsdrd => {
+            Middle::Gpsdrd | Middle::CanGpsdrd => {
                 let cfg = gpsdrd_config(&dir, &o.drive)?;
                 let mut a = vec![s("-c"), cfg.display().to_string()];
                 a.extend(bus_args.clone());
@@ -226,7 +237,7 @@ fn run_layout(
             }
         };
         let setup = Duration::from_secs(30);
-        if middle == Middle::Gpsdrd {
+        if middle.gpsdrd() {
             mid.wait_line("gpsdrd started", true, setup)?;
         } else {
             mid.wait_line("ready", false, setup)?;
@@ -253,37 +264,44 @@ fn run_layout(
         for p in &mut subs {
             p.wait_line("ready", false, setup)?;
         }
-        let mut a = role("pub");
-        if middle.uds() {
-            a.extend([s("--socket"), sock.display().to_string()]);
+        let (mut publisher, sensors, t_a, t_b) = if middle == Middle::CanGpsdrd {
+            let (can, gps, t_a, t_b) = spawn_sensor_replays(o, &dir, &bus_args)?;
+            (can, Some(gps), t_a, t_b)
         } else {
-            a.extend(bus_args.clone());
-        }
-        a.extend([
-            s("--drive"),
-            o.drive.display().to_string(),
-            s("--prime-s"),
-            s(o.prime_s),
-            s("--prime-speed"),
-            s(o.prime_speed),
-            s("--warmup-s"),
-            s(o.warmup_s),
-            s("--duration-s"),
-            s(o.duration_s),
-            s("--out"),
-            dir.join("pub.bin").display().to_string(),
-        ]);
-        let mut publisher = Proc::spawn("publisher", &o.exe, &a, &dir)?;
-        let line = publisher.wait_line("window ", false, setup)?;
-        let w: Vec<i64> = line
-            .split_whitespace()
-            .skip(1)
-            .filter_map(|v| v.parse().ok())
-            .collect();
-        let [t_a, t_b] = w[..] else {
-            bail!("the publisher's window line {line:?}");
+            let mut a = role("pub");
+            if middle.uds() {
+                a.extend([s("--socket"), sock.display().to_string()]);
+            } else {
+                a.extend(bus_args.clone());
+            }
+            a.extend([
+                s("--drive"),
+                o.drive.display().to_string(),
+                s("--prime-s"),
+                s(o.prime_s),
+                s("--prime-speed"),
+                s(o.prime_speed),
+                s("--warmup-s"),
+                s(o.warmup_s),
+                s("--duration-s"),
+                s(o.duration_s),
+                s("--out"),
+                dir.join("pub.bin").display().to_string(),
+            ]);
+            let mut publisher = Proc::spawn("publisher", &o.exe, &a, &dir)?;
+            let line = publisher.wait_line("window ", false, setup)?;
+            let w: Vec<i64> = line
+                .split_whitespace()
+                .skip(1)
+                .filter_map(|v| v.parse().ok())
+                .collect();
+            let [t_a, t_b] = w[..] else {
+                bail!("the publisher's window line {line:?}");
+            };
+            (publisher, None, t_a, t_b)
         };
         let pids: Vec<(String, u32)> = std::iter::once((s("publisher"), publisher.pid()))
+            .chain(sensors.iter().map(|p| (p.name.clone(), p.pid())))
             .chain(std::iter::once((mid.name.clone(), mid.pid())))
             .chain(subs.iter().map(|p| (p.name.clone(), p.pid())))
             .collect();
@@ -294,9 +312,16 @@ fn run_layout(
         sleep_until(t_b);
         let end: Vec<Option<ProcSample>> = pids.iter().map(|(_, p)| procstat::sample(*p)).collect();
         let window_ns = t_b - t_a;
+        if let Some(mut gps) = sensors {
+            // The replays would play the whole drive: stop them after the window.
+            sleep_until(t_b + 500_000_000);
+            publisher.terminate()?;
+            gps.terminate()?;
+            gps.wait_ok(Duration::from_secs(30))?;
+        }
         publisher.wait_ok(Duration::from_secs(30))?;
         let mut idle_cpu_share = None;
-        if middle == Middle::Gpsdrd {
+        if middle.gpsdrd() {
             // After the publisher's departure has been handled.
             sleep_until(mono_ns() + 1_000_000_000);
             let idle_ns = s_to_ns(o.idle_s);
@@ -317,13 +342,25 @@ fn run_layout(
                 p.wait_ok(Duration::from_secs(10))?;
             }
         }
-        let gyro_published = publisher
-            .stdout_text()
-            .lines()
-            .find_map(|l| l.strip_prefix("done gyro="))
-            .and_then(|r| r.split_whitespace().next())
-            .and_then(|v| v.parse::<u64>().ok())
-            .context("the publisher's count")?;
+        let gyro_published = if middle == Middle::CanGpsdrd {
+            // gpsdr-can's exit line: `replay exit (stopped): frames=.. gyro=N ..`.
+            publisher
+                .stderr_text()
+                .lines()
+                .chain(publisher.stdout_text().lines())
+                .filter(|l| l.contains("exit"))
+                .find_map(|l| l.split_whitespace().find_map(|w| w.strip_prefix("gyro=")))
+                .and_then(|v| v.parse::<u64>().ok())
+                .context("gpsdr-can's exit line (gyro=)")?
+        } else {
+            publisher
+                .stdout_text()
+                .lines()
+                .find_map(|l| l.strip_prefix("done gyro="))
+                .and_then(|r| r.split_whitespace().next())
+                .and_then(|v| v.parse::<u64>().ok())
+                .context("the publisher's count")?
+        };
 
         let mut procs = Vec::new();
         for (i, (role, _)) in pids.iter().enumerate() {
@@ -337,7 +374,13 @@ fn run_layout(
                 });
             }
         }
-        let pub_log = records::read(&dir.join("pub.bin"))?;
+        // gpsdr-can keeps no records: no lateness or send-call figures, and the window's
+        // gyro samples are not known one by one (lost: the whole run's count only).
+        let pub_log = if middle == Middle::CanGpsdrd {
+            Vec::new()
+        } else {
+            records::read(&dir.join("pub.bin"))?
+        };
         let lateness: Vec<i64> = pub_log.iter().map(|r| r[1] - r[0]).collect();
         let send_call: Vec<i64> = pub_log.iter().map(|r| r[3] - r[1]).collect();
         let in_window = |r: &Record| (t_a..t_b).contains(&r[0]);
@@ -352,7 +395,11 @@ fn run_layout(
             let log = records::read(&dir.join(format!("sub-{i}.bin")))?;
             lost_run.push(gyro_published as i64 - log.len() as i64);
             let got: std::collections::BTreeSet<i64> = log.iter().map(|r| r[3]).collect();
-            lost.push(window_gyro.difference(&got).count() as i64);
+            lost.push(if middle == Middle::CanGpsdrd {
+                gyro_published as i64 - log.len() as i64
+            } else {
+                window_gyro.difference(&got).count() as i64
+            });
             let mut gaps = u64::from(log.first().is_some_and(|r| r[2] != 0));
             gaps += log.windows(2).filter(|w| w[1][2] != w[0][2] + 1).count() as u64;
             seq_gaps.push(gaps);
@@ -387,7 +434,11 @@ fn run_layout(
             latency,
             last_of_n,
             per_sub_p50,
-            gyro_in_window: lateness.len() as u64,
+            gyro_in_window: if middle == Middle::CanGpsdrd {
+                by_gyro.len() as u64
+            } else {
+                lateness.len() as u64
+            },
             lateness,
             send_call,
             gyro_published,
@@ -400,6 +451,45 @@ fn run_layout(
     })();
     remove_bus(&prefix, &root);
     result.with_context(|| format!("run {k} ({}:{n_subs})", middle.name()))
+}
+
+/// `gpsdr-can --replay` and `gpsdr-gps --replay` of the drive at real time, from its
+/// start, on the run's bus (the binaries next to gpsdrd). The window opens after
+/// `warmup_s` plus 5 s (start-up and the core's initialisation) and lasts `duration_s`.
+fn spawn_sensor_replays(
+    o: &LatencyOptions,
+    dir: &Path,
+    bus_args: &[String],
+) -> Result<(Proc, Proc, i64, i64)> {
+    let bin = |name: &str| o.gpsdrd.with_file_name(name);
+    let can_cfg = dir.join("gpsdr-can.toml");
+    std::fs::write(
+        &can_cfg,
+        format!(
+            "[can]\nmapping = {:?}\n",
+            o.drive.join("mapping.toml").display().to_string()
+        ),
+    )?;
+    let mut a = vec![s("-c"), can_cfg.display().to_string()];
+    a.extend(bus_args.iter().cloned());
+    a.extend([
+        s("--replay"),
+        o.drive.join("can.log").display().to_string(),
+        s("--speed"),
+        s(1),
+    ]);
+    let t0 = mono_ns();
+    let can = Proc::spawn("gpsdr-can", &bin("gpsdr-can"), &a, dir)?;
+    let mut a: Vec<String> = bus_args.to_vec();
+    a.extend([
+        s("--replay"),
+        o.drive.join("gps.tnmea").display().to_string(),
+        s("--speed"),
+        s(1),
+    ]);
+    let gps = Proc::spawn("gpsdr-gps", &bin("gpsdr-gps"), &a, dir)?;
+    let t_a = t0 + s_to_ns(o.warmup_s + 5.0);
+    Ok((can, gps, t_a, t_a + s_to_ns(o.duration_s)))
 }
 
 /// Every kind, `repeats` rounds, in order (so the kinds interleave); prints a line per run.
@@ -511,7 +601,7 @@ pub fn report(o: &LatencyOptions, results: &[RunResult]) -> String {
         let gaps: u64 = l.seq_gaps.iter().sum();
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {} ({} of {}){} | {} | {} / {} / {} | {} / {} | {} |",
+            "| {} | {} | {} | {} | {} ({} of {}){} | {} | {} | {} | {} |",
             l.round,
             l.kind.label(),
             s.n,
@@ -529,11 +619,21 @@ pub fn report(o: &LatencyOptions, results: &[RunResult]) -> String {
                 .map(|&v| fmt_ns(v))
                 .collect::<Vec<_>>()
                 .join(", "),
-            fmt_ns(late.p50),
-            fmt_ns(late.p99),
-            fmt_ns(late.max),
-            fmt_ns(send.p50),
-            fmt_ns(send.p99),
+            if l.lateness.is_empty() {
+                "- (gpsdr-can)".into()
+            } else {
+                format!(
+                    "{} / {} / {}",
+                    fmt_ns(late.p50),
+                    fmt_ns(late.p99),
+                    fmt_ns(late.max)
+                )
+            },
+            if l.send_call.is_empty() {
+                "-".into()
+            } else {
+                format!("{} / {}", fmt_ns(send.p50), fmt_ns(send.p99))
+            },
             l.load
         );
     }
@@ -579,6 +679,7 @@ pub fn report(o: &LatencyOptions, results: &[RunResult]) -> String {
         (Middle::UdsGpsdr, Middle::UdsRelay, "uds-gpsdr / uds-relay"),
         (Middle::Relay, Middle::UdsRelay, "relay / uds-relay"),
         (Middle::Gpsdrd, Middle::UdsGpsdr, "gpsdrd / uds-gpsdr"),
+        (Middle::CanGpsdrd, Middle::Gpsdrd, "can-gpsdrd / gpsdrd"),
     ];
     let mut ratio_text = String::new();
     for subs in [1usize, 3, 8] {
@@ -671,6 +772,7 @@ pub fn report(o: &LatencyOptions, results: &[RunResult]) -> String {
     for l in layouts(results) {
         let find = |name: &str| l.procs.iter().find(|p| p.role == name);
         let mid_name = match l.kind {
+            RunKind::Layout { middle, .. } if middle.gpsdrd() => "gpsdrd",
             RunKind::Layout { middle, .. } => middle.name(),
             RunKind::Stall => "",
         };

@@ -52,7 +52,9 @@ enum Cmd {
     /// Layouts (publisher -> middle -> N subscribers, every one a process; `NAME:N` for
     /// N subscribers, default 1): `relay` (a bare iceoryx2 relay, the floor), `gpsdrd` (the
     /// real daemon), `uds-relay` (the bare relay over Unix seqpacket sockets, epoll),
-    /// `uds-gpsdr` (gpsdr's merge and core over Unix sockets), `stall` (a spinning thread
+    /// `uds-gpsdr` (gpsdr's merge and core over Unix sockets), `can-gpsdrd` (gpsdrd fed by
+    /// `gpsdr-can --replay` and `gpsdr-gps --replay` of the drive at real time from its
+    /// start, the binaries next to gpsdrd; no priming), `stall` (a spinning thread
     /// measuring the machine's own stalls, alone). The publisher sends a simulated city
     /// drive (seed 1; `--car`) at real time after priming the core with its first seconds.
     /// Prints Markdown tables: per run, pooled, ratios, stalls, CPU and RSS, targets.

@@ -92,9 +92,10 @@ fn rear_wheel_yaw_agrees_with_the_gyro_in_shape_with_an_offset_proportional_to_s
 }
 
 /// The existing opt-in witness (`ReplayOptions::track_m`: a window is straight only if
-/// the wheels also say under 0.5 deg/s), uncorrected for the offset: it takes 5 % of
-/// the windows out of straight and changes the 30 s outages' end errors by at most
-/// 0.04 m.
+/// the wheels also say under the straight threshold, 0.2 deg/s since decision 10 of
+/// docs/fusion.md), uncorrected for the offset: it takes 43 to 48 % of the poses out of
+/// straight (0.75 to 0.78 without it, 0.29 to 0.32 with it; with the old 0.5 deg/s it
+/// was 5 %) and still changes the 30 s outages' end errors by at most 0.03 m.
 #[test]
 fn the_uncorrected_witness_neither_helps_nor_hurts_the_rav4_outages() {
     use gpsdr_fusion::{AidingMode, MotionClass};
@@ -134,7 +135,7 @@ fn the_uncorrected_witness_neither_helps_nor_hurts_the_rav4_outages() {
         }
         let (off, on) = (results[0], results[1]);
         assert!((on.0 - off.0).abs() < 0.1, "{off:?} {on:?}");
-        within("straight share without the wheels", off.1, 0.85, 0.92);
-        within("straight share with them", on.1, off.1 - 0.1, off.1 - 0.02);
+        within("straight share without the wheels", off.1, 0.70, 0.82);
+        within("straight share with them", on.1, off.1 - 0.5, off.1 - 0.4);
     }
 }

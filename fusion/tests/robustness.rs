@@ -219,6 +219,39 @@ fn late_fixes_are_applied_at_their_time_of_validity() {
     assert!(bad > 2.5, "{bad}");
 }
 
+#[test]
+fn a_fix_that_arrives_ahead_of_the_gyro_is_compared_with_dr_carried_to_its_time() {
+    // The CAN reader 0.6 s behind the GPS reader (a busy head unit): every fix reaches
+    // the core 0.6 s before the gyro samples of its time of validity. Compared with
+    // the newest dead-reckoned position as it stands, each fix would pull the pose
+    // 12 m (0.6 s at 20 m/s) ahead of the car.
+    let drive = motorway(120.0, &Sensors::default(), 62);
+    let mut ahead = Drive {
+        events: drive.events.clone(),
+        truth: drive.truth.clone(),
+    };
+    for (t_rx, e) in ahead.events.iter_mut() {
+        if let Event::Gps(f) = e {
+            *t_rx = f.t_valid - Span::from_ms(600);
+        }
+    }
+    ahead.events.sort_by_key(|(t, _)| *t);
+    let mean_err = |d: &Drive| {
+        let poses = run(&mut nav(), d);
+        let errs: Vec<f64> = (3_000..poses.len())
+            .step_by(10)
+            .map(|i| error_m(&poses[i], d, i))
+            .collect();
+        errs.iter().sum::<f64>() / errs.len() as f64
+    };
+    let (in_order, early) = (mean_err(&drive), mean_err(&ahead));
+    println!(
+        "mean position error at 20 m/s: fixes after their gyro samples {in_order:.2} m; 0.6 s ahead of them {early:.2} m"
+    );
+    assert!(in_order < 1.5, "{in_order}");
+    assert!(early < 1.5, "{early}");
+}
+
 /// Property: random streams (gaps, duplicates, time going backwards, NaN, absurd
 /// values, fixes in any order) never panic and never put a NaN or infinity in a pose.
 #[test]

@@ -2,14 +2,37 @@
 
 use super::*;
 
+/// How far ahead of the newest gyro sample a fix's position is carried (see
+/// [`Navigator::dr_position_at`]): beyond the gyro's gap limit the pose is bridging a
+/// gap anyway.
+pub(super) const MAX_FIX_LEAD: Span = Span::from_ms(1000);
+
 impl Navigator {
+    /// The dead-reckoned position at a fix's time of validity. A fix can be newer than
+    /// the newest gyro sample when the CAN reader falls behind the GPS reader (a busy
+    /// head unit starving one process): the newest state is then carried forward to
+    /// the fix's time at its speed and heading, at most [`MAX_FIX_LEAD`], instead of being
+    /// compared as it stands, which would bias the fix by speed x lead (10 m for 0.6 s
+    /// at 17 m/s). A fix further ahead is compared with the state carried that far.
+    pub(super) fn dr_position_at(&self, t: MonoTime) -> Option<Geodetic> {
+        let e = self.history.at(t)?;
+        let p = e.position?;
+        let (Some(h), true) = (e.heading_deg, t > e.t) else {
+            return Some(p);
+        };
+        let lead_s = (t - e.t).as_secs_f64().min(MAX_FIX_LEAD.as_secs_f64());
+        let mut track = crate::geodesy::GeoTrack::new(p, h);
+        track.advance(self.speed_mps * lead_s, 0.0);
+        Some(track.position)
+    }
+
     pub(super) fn position_update(&mut self, fix: &GpsFix) {
         let Some(gps) = fix.position else { return };
         let Some(track) = self.track else {
             self.gps_position = Some(gps);
             return;
         };
-        let Some(dr) = self.history.at(fix.t_valid).and_then(|e| e.position) else {
+        let Some(dr) = self.dr_position_at(fix.t_valid) else {
             return;
         };
         let z = enu_offset(gps, dr);

@@ -42,9 +42,17 @@ pub struct RawStatus {
     pub interval_s: Option<u64>,
 }
 
+/// `can.interface = "unix:PATH"`: frames as `struct can_frame` datagrams on a Unix
+/// socket that gpsdr-can binds at PATH (see [`Config::interface`]).
+pub const UNIX_PREFIX: &str = "unix:";
+
 /// The validated configuration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Config {
+    /// A SocketCAN interface (`can0`), or `unix:PATH`: a Unix datagram socket bound at
+    /// PATH that carries the same 16-byte `struct can_frame`s, with the kernel's receive
+    /// stamps (for benchmarks and tests on a machine without SocketCAN; no kernel
+    /// filters, no drop counter).
     pub interface: String,
     /// The car's `mapping.toml` (a relative path is relative to the config file).
     pub mapping: PathBuf,
@@ -96,10 +104,16 @@ impl Config {
             gear_hold: ms(raw.samples.gear_hold_ms.unwrap_or(2000)),
             status_interval: Duration::from_secs(raw.status.interval_s.unwrap_or(10)),
         };
-        anyhow::ensure!(
-            !c.interface.is_empty() && c.interface.len() <= 15,
-            "can.interface must be 1 to 15 characters"
-        );
+        match c.interface.strip_prefix(UNIX_PREFIX) {
+            Some(path) => anyhow::ensure!(
+                !path.is_empty() && path.len() <= 107,
+                "can.interface \"unix:PATH\" needs a socket path of 1 to 107 bytes"
+            ),
+            None => anyhow::ensure!(
+                !c.interface.is_empty() && c.interface.len() <= 15,
+                "can.interface must be 1 to 15 characters (or \"unix:PATH\")"
+            ),
+        }
         anyhow::ensure!(
             (4096..=64 << 20).contains(&c.rcvbuf_bytes),
             "can.rcvbuf_bytes must be 4096..=67108864"
@@ -128,7 +142,9 @@ impl Config {
             "# gpsdr-can configuration. Every key is optional; shown are the defaults.\n\
              \n\
              [can]\n\
-             # The SocketCAN interface; reopened with back-off when it goes away.\n\
+             # The SocketCAN interface; reopened with back-off when it goes away. For\n\
+             # benchmarks on a machine without SocketCAN, \"unix:PATH\" reads struct\n\
+             # can_frame datagrams from a Unix socket bound at PATH (kernel-stamped too).\n\
              interface = {iface:?}\n\
              # The car's mapping (see docs/FORMATS.md); relative to this file if relative.\n\
              mapping = {mapping:?}\n\

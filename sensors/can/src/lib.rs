@@ -351,8 +351,24 @@ pub(crate) fn span(d: Duration) -> Span {
     Span::from_ns(i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
 }
 
+/// What frames are read from: a SocketCAN socket, or a Unix datagram socket carrying
+/// the same bytes (`interface = "unix:PATH"`).
+enum Sock {
+    Can(CanSocket),
+    Unix(std::os::unix::net::UnixDatagram),
+}
+
+impl Sock {
+    fn as_raw_fd(&self) -> std::os::fd::RawFd {
+        match self {
+            Sock::Can(s) => s.as_raw_fd(),
+            Sock::Unix(s) => s.as_raw_fd(),
+        }
+    }
+}
+
 struct Open {
-    sock: CanSocket,
+    sock: Sock,
     /// The last receive time published: frames come in the kernel's order, so their
     /// receive times never go back (a remaining clock-read error is clamped away).
     last_rx: Option<MonoTime>,
@@ -371,13 +387,29 @@ enum Iface {
     },
 }
 
-fn open_iface(cfg: &Config, ids: &[u32]) -> std::io::Result<CanSocket> {
-    let sock = CanSocket::open(&cfg.interface)?;
-    if let Err(e) = sock.set_filters(&filters(ids)) {
-        warn!("kernel filters not set ({e}): every frame is read and unmapped ones are counted");
-    }
+fn open_iface(cfg: &Config, ids: &[u32]) -> std::io::Result<Sock> {
+    let sock = match cfg.interface.strip_prefix(config::UNIX_PREFIX) {
+        Some(path) => {
+            // A socket file left by an earlier run would make the bind fail.
+            if std::fs::symlink_metadata(path)
+                .is_ok_and(|m| std::os::unix::fs::FileTypeExt::is_socket(&m.file_type()))
+            {
+                std::fs::remove_file(path)?;
+            }
+            Sock::Unix(std::os::unix::net::UnixDatagram::bind(path)?)
+        }
+        None => {
+            let sock = CanSocket::open(&cfg.interface)?;
+            if let Err(e) = sock.set_filters(&filters(ids)) {
+                warn!(
+                    "kernel filters not set ({e}): every frame is read and unmapped ones are counted"
+                );
+            }
+            Sock::Can(sock)
+        }
+    };
     let s = rx::setup(sock.as_raw_fd(), cfg.rcvbuf_bytes);
-    if !s.drop_counter {
+    if !s.drop_counter && matches!(sock, Sock::Can(_)) {
         warn!("SO_RXQ_OVFL not available: kernel drops are not counted");
     }
     if !s.timestamps {

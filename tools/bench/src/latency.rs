@@ -11,6 +11,7 @@
 //! | `uds-relay` | Unix seqpacket | the bare relay over sockets |
 //! | `uds-gpsdr` | Unix seqpacket | gpsdr's merge + core over sockets (`relay_uds`) |
 //! | `can-gpsdrd` | iceoryx2 | `gpsdrd`, fed by the real sensor readers: `gpsdr-can --replay` and `gpsdr-gps --replay` at real time instead of the bench's publisher |
+//! | `kernel-gpsdrd` | iceoryx2 | `gpsdrd`, fed by a live `gpsdr-can` reading the drive's frames from a Unix socket (`interface = "unix:PATH"`, kernel receive stamps; the bench sends them) and `gpsdr-gps --replay`; latency from the frame's kernel stamp to the pose |
 //!
 //! and `stall` is the spinning stall meter alone.
 
@@ -35,6 +36,9 @@ pub enum Middle {
     UdsGpsdr,
     /// gpsdrd with `gpsdr-can --replay` and `gpsdr-gps --replay` as the publishers.
     CanGpsdrd,
+    /// gpsdrd with a live `gpsdr-can` reading the drive's frames from a Unix socket
+    /// (kernel receive stamps) and `gpsdr-gps --replay`; latency from the kernel stamp.
+    KernelGpsdrd,
 }
 
 impl Middle {
@@ -45,6 +49,7 @@ impl Middle {
             Middle::UdsRelay => "uds-relay",
             Middle::UdsGpsdr => "uds-gpsdr",
             Middle::CanGpsdrd => "can-gpsdrd",
+            Middle::KernelGpsdrd => "kernel-gpsdrd",
         }
     }
 
@@ -53,7 +58,15 @@ impl Middle {
     }
 
     fn gpsdrd(self) -> bool {
-        matches!(self, Middle::Gpsdrd | Middle::CanGpsdrd)
+        matches!(
+            self,
+            Middle::Gpsdrd | Middle::CanGpsdrd | Middle::KernelGpsdrd
+        )
+    }
+
+    /// Fed by the real sensor readers (no bench publisher, no per-sample records).
+    fn real_readers(self) -> bool {
+        matches!(self, Middle::CanGpsdrd | Middle::KernelGpsdrd)
     }
 }
 
@@ -91,8 +104,9 @@ pub fn parse_kind(s: &str) -> Result<RunKind> {
         "uds-relay" => Middle::UdsRelay,
         "uds-gpsdr" => Middle::UdsGpsdr,
         "can-gpsdrd" => Middle::CanGpsdrd,
+        "kernel-gpsdrd" => Middle::KernelGpsdrd,
         _ => bail!(
-            "unknown layout {name:?}: relay, gpsdrd, uds-relay, uds-gpsdr, can-gpsdrd or stall"
+            "unknown layout {name:?}: relay, gpsdrd, uds-relay, uds-gpsdr, can-gpsdrd, kernel-gpsdrd or stall"
         ),
     };
     // The pose service takes 8 subscribers (the table), and the relay's hello queue 16.
@@ -218,7 +232,7 @@ fn run_layout(
                 a.extend(bus_args.clone());
                 Proc::spawn("relay", &o.exe, &a, &dir)?
             }
-            Middle::Gpsdrd | Middle::CanGpsdrd => {
+            Middle::Gpsdrd | Middle::CanGpsdrd | Middle::KernelGpsdrd => {
                 let cfg = gpsdrd_config(&dir, &o.drive)?;
                 let mut a = vec![s("-c"), cfg.display().to_string()];
                 a.extend(bus_args.clone());
@@ -253,6 +267,9 @@ fn run_layout(
                 a.extend(bus_args.clone());
                 a.extend([s("--name"), format!("bench-sub-{i}")]);
             }
+            if middle == Middle::KernelGpsdrd {
+                a.push(s("--from-receive"));
+            }
             a.extend([
                 s("--capacity"),
                 s(capacity),
@@ -266,7 +283,10 @@ fn run_layout(
         }
         let (mut publisher, sensors, t_a, t_b) = if middle == Middle::CanGpsdrd {
             let (can, gps, t_a, t_b) = spawn_sensor_replays(o, &dir, &bus_args)?;
-            (can, Some(gps), t_a, t_b)
+            (can, vec![gps], t_a, t_b)
+        } else if middle == Middle::KernelGpsdrd {
+            let (can, others, t_a, t_b) = spawn_kernel_readers(o, &dir, &bus_args)?;
+            (can, others, t_a, t_b)
         } else {
             let mut a = role("pub");
             if middle.uds() {
@@ -298,7 +318,7 @@ fn run_layout(
             let [t_a, t_b] = w[..] else {
                 bail!("the publisher's window line {line:?}");
             };
-            (publisher, None, t_a, t_b)
+            (publisher, Vec::new(), t_a, t_b)
         };
         let pids: Vec<(String, u32)> = std::iter::once((s("publisher"), publisher.pid()))
             .chain(sensors.iter().map(|p| (p.name.clone(), p.pid())))
@@ -312,12 +332,17 @@ fn run_layout(
         sleep_until(t_b);
         let end: Vec<Option<ProcSample>> = pids.iter().map(|(_, p)| procstat::sample(*p)).collect();
         let window_ns = t_b - t_a;
-        if let Some(mut gps) = sensors {
-            // The replays would play the whole drive: stop them after the window.
+        if middle.real_readers() {
+            // The replays would play the whole drive: stop them after the window (the
+            // frame sender of kernel-gpsdrd ends by itself just after it).
             sleep_until(t_b + 500_000_000);
             publisher.terminate()?;
-            gps.terminate()?;
-            gps.wait_ok(Duration::from_secs(30))?;
+            for mut p in sensors {
+                if p.name != "can-frames" {
+                    p.terminate()?;
+                }
+                p.wait_ok(Duration::from_secs(30))?;
+            }
         }
         publisher.wait_ok(Duration::from_secs(30))?;
         let mut idle_cpu_share = None;
@@ -342,7 +367,7 @@ fn run_layout(
                 p.wait_ok(Duration::from_secs(10))?;
             }
         }
-        let gyro_published = if middle == Middle::CanGpsdrd {
+        let gyro_published = if middle.real_readers() {
             // gpsdr-can's exit line: `replay exit (stopped): frames=.. gyro=N ..`.
             publisher
                 .stderr_text()
@@ -376,7 +401,7 @@ fn run_layout(
         }
         // gpsdr-can keeps no records: no lateness or send-call figures, and the window's
         // gyro samples are not known one by one (lost: the whole run's count only).
-        let pub_log = if middle == Middle::CanGpsdrd {
+        let pub_log = if middle.real_readers() {
             Vec::new()
         } else {
             records::read(&dir.join("pub.bin"))?
@@ -395,7 +420,7 @@ fn run_layout(
             let log = records::read(&dir.join(format!("sub-{i}.bin")))?;
             lost_run.push(gyro_published as i64 - log.len() as i64);
             let got: std::collections::BTreeSet<i64> = log.iter().map(|r| r[3]).collect();
-            lost.push(if middle == Middle::CanGpsdrd {
+            lost.push(if middle.real_readers() {
                 gyro_published as i64 - log.len() as i64
             } else {
                 window_gyro.difference(&got).count() as i64
@@ -434,7 +459,7 @@ fn run_layout(
             latency,
             last_of_n,
             per_sub_p50,
-            gyro_in_window: if middle == Middle::CanGpsdrd {
+            gyro_in_window: if middle.real_readers() {
                 by_gyro.len() as u64
             } else {
                 lateness.len() as u64
@@ -490,6 +515,57 @@ fn spawn_sensor_replays(
     let gps = Proc::spawn("gpsdr-gps", &bin("gpsdr-gps"), &a, dir)?;
     let t_a = t0 + s_to_ns(o.warmup_s + 5.0);
     Ok((can, gps, t_a, t_a + s_to_ns(o.duration_s)))
+}
+
+/// A live `gpsdr-can` on a Unix socket (`interface = "unix:PATH"`), the bench's frame
+/// sender writing the drive's can.log to it at real time from its start, and
+/// `gpsdr-gps --replay`; the window as in [`spawn_sensor_replays`].
+fn spawn_kernel_readers(
+    o: &LatencyOptions,
+    dir: &Path,
+    bus_args: &[String],
+) -> Result<(Proc, Vec<Proc>, i64, i64)> {
+    let bin = |name: &str| o.gpsdrd.with_file_name(name);
+    let sock = dir.join("can.sock");
+    let can_cfg = dir.join("gpsdr-can.toml");
+    std::fs::write(
+        &can_cfg,
+        format!(
+            "[can]\ninterface = \"unix:{}\"\nmapping = {:?}\n",
+            sock.display(),
+            o.drive.join("mapping.toml").display().to_string()
+        ),
+    )?;
+    let mut a = vec![s("-c"), can_cfg.display().to_string()];
+    a.extend(bus_args.iter().cloned());
+    let t0 = mono_ns();
+    let can = Proc::spawn("gpsdr-can", &bin("gpsdr-can"), &a, dir)?;
+    let t_a = t0 + s_to_ns(o.warmup_s + 5.0);
+    let for_s = o.warmup_s + 5.0 + o.duration_s + 0.5;
+    let frames = Proc::spawn(
+        "can-frames",
+        &o.exe,
+        &[
+            s("role"),
+            s("can-frames"),
+            s("--socket"),
+            sock.display().to_string(),
+            s("--drive"),
+            o.drive.display().to_string(),
+            s("--for-s"),
+            s(for_s),
+        ],
+        dir,
+    )?;
+    let mut a: Vec<String> = bus_args.to_vec();
+    a.extend([
+        s("--replay"),
+        o.drive.join("gps.tnmea").display().to_string(),
+        s("--speed"),
+        s(1),
+    ]);
+    let gps = Proc::spawn("gpsdr-gps", &bin("gpsdr-gps"), &a, dir)?;
+    Ok((can, vec![frames, gps], t_a, t_a + s_to_ns(o.duration_s)))
 }
 
 /// Every kind, `repeats` rounds, in order (so the kinds interleave); prints a line per run.
@@ -586,7 +662,7 @@ pub fn report(o: &LatencyOptions, results: &[RunResult]) -> String {
     );
     let _ = writeln!(
         t,
-        "Latency: the gyro sample's publish time to the pose's arrival in the subscriber process, every subscriber pooled.\n"
+        "Latency: the gyro sample's publish time to the pose's arrival in the subscriber process, every subscriber pooled (kernel-gpsdrd: from the gyro frame's kernel receive stamp, the pose's receive time).\n"
     );
     let _ = writeln!(
         t,
@@ -680,6 +756,11 @@ pub fn report(o: &LatencyOptions, results: &[RunResult]) -> String {
         (Middle::Relay, Middle::UdsRelay, "relay / uds-relay"),
         (Middle::Gpsdrd, Middle::UdsGpsdr, "gpsdrd / uds-gpsdr"),
         (Middle::CanGpsdrd, Middle::Gpsdrd, "can-gpsdrd / gpsdrd"),
+        (
+            Middle::KernelGpsdrd,
+            Middle::CanGpsdrd,
+            "kernel-gpsdrd / can-gpsdrd",
+        ),
     ];
     let mut ratio_text = String::new();
     for subs in [1usize, 3, 8] {

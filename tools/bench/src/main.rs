@@ -10,6 +10,7 @@
 //! The role processes (`gpsdr-bench role ...`) are started by `latency` itself.
 
 mod bytes;
+mod can_frames;
 mod clock;
 mod iox;
 mod latency;
@@ -54,7 +55,9 @@ enum Cmd {
     /// real daemon), `uds-relay` (the bare relay over Unix seqpacket sockets, epoll),
     /// `uds-gpsdr` (gpsdr's merge and core over Unix sockets), `can-gpsdrd` (gpsdrd fed by
     /// `gpsdr-can --replay` and `gpsdr-gps --replay` of the drive at real time from its
-    /// start, the binaries next to gpsdrd; no priming), `stall` (a spinning thread
+    /// start, the binaries next to gpsdrd; no priming), `kernel-gpsdrd` (the same with a
+    /// live gpsdr-can reading the drive's frames from a Unix socket, timed from the
+    /// frames' kernel receive stamps), `stall` (a spinning thread
     /// measuring the machine's own stalls, alone). The publisher sends a simulated city
     /// drive (seed 1; `--car`) at real time after priming the core with its first seconds.
     /// Prints Markdown tables: per run, pooled, ratios, stalls, CPU and RSS, targets.
@@ -186,10 +189,24 @@ enum Role {
         capacity: usize,
         #[arg(long)]
         out: PathBuf,
+        /// Measure from the pose's receive time (the gyro frame's kernel stamp) instead
+        /// of the gyro sample's publish time.
+        #[arg(long)]
+        from_receive: bool,
     },
     RelayIox {
         #[command(flatten)]
         at: Endpoint,
+    },
+    /// The drive's can.log as `struct can_frame` datagrams to gpsdr-can's Unix socket.
+    CanFrames {
+        #[arg(long)]
+        socket: PathBuf,
+        #[arg(long)]
+        drive: PathBuf,
+        /// Seconds of the log to send, from its start.
+        #[arg(long)]
+        for_s: f64,
     },
     RelayUds {
         #[arg(long)]
@@ -429,9 +446,10 @@ fn run_role(role: Role) -> Result<()> {
             name,
             capacity,
             out,
+            from_receive,
         } => match (&at.socket, at.iox()) {
             (Some(s), _) => subscriber::run_uds(s, capacity, &out),
-            (None, Some((p, r))) => subscriber::run_iox(p, r, &name, capacity, &out),
+            (None, Some((p, r))) => subscriber::run_iox(p, r, &name, capacity, &out, from_receive),
             (None, None) => bail!("--socket or --iox2-prefix and --iox2-root"),
         },
         Role::RelayIox { at } => {
@@ -439,5 +457,10 @@ fn run_role(role: Role) -> Result<()> {
             relay_iox::run(p, r)
         }
         Role::RelayUds { socket, mapping } => relay_uds::run(&socket, mapping.as_deref()),
+        Role::CanFrames {
+            socket,
+            drive,
+            for_s,
+        } => can_frames::run(&socket, &drive, for_s),
     }
 }

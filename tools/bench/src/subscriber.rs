@@ -1,7 +1,8 @@
 //! The pose subscriber: woken by a WaitSet (iceoryx2) or blocking in epoll (Unix socket),
 //! it stamps every pose on arrival.
 //!
-//! Records, per pose: (the gyro sample's publish time, arrival time, pose seq, gyro seq).
+//! Records, per pose: (the gyro sample's publish time, or with `--from-receive` the
+//! pose's receive time, a kernel stamp; arrival time, pose seq, gyro seq).
 
 use std::io::Write;
 use std::path::Path;
@@ -17,9 +18,13 @@ use crate::clock::mono_ns;
 use crate::records::{self, Record};
 use crate::{iox, uds};
 
-fn record(p: &PoseV1, now: i64) -> Record {
+fn record(p: &PoseV1, now: i64, from_receive: bool) -> Record {
     [
-        p.gyro_t_publish_ns,
+        if from_receive {
+            p.header.t_receive_ns
+        } else {
+            p.gyro_t_publish_ns
+        },
         now,
         p.header.seq as i64,
         p.gyro_seq as i64,
@@ -33,7 +38,14 @@ fn ready() -> Result<()> {
 }
 
 /// Until the pose publisher leaves (after at least one pose) or SIGTERM.
-pub fn run_iox(prefix: &str, root: &str, name: &str, capacity: usize, out: &Path) -> Result<()> {
+pub fn run_iox(
+    prefix: &str,
+    root: &str,
+    name: &str,
+    capacity: usize,
+    out: &Path,
+    from_receive: bool,
+) -> Result<()> {
     let node = iox::node(name, prefix, root)?;
     let poses = iox::In::<PoseV1>::open(&node, &FUSION_POSE.spec)?;
     let waitset = WaitSetBuilder::new()
@@ -52,7 +64,7 @@ pub fn run_iox(prefix: &str, root: &str, name: &str, capacity: usize, out: &Path
         let gone = poses.take_events();
         loop {
             match poses.receive() {
-                Ok(Some(p)) => log.push(record(&p, mono_ns())),
+                Ok(Some(p)) => log.push(record(&p, mono_ns(), from_receive)),
                 Ok(None) => break,
                 Err(e) => {
                     failure = Some(e);
@@ -99,7 +111,7 @@ pub fn run_uds(path: &Path, capacity: usize, out: &Path) -> Result<()> {
                     if n == POSE_BYTES
                         && let Some(p) = from_bytes::<PoseV1>(&buf[..n])
                     {
-                        log.push(record(&p, mono_ns()));
+                        log.push(record(&p, mono_ns(), false));
                     }
                 }
                 uds::Recv::Empty => break,

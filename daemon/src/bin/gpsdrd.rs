@@ -363,6 +363,10 @@ fn main() -> anyhow::Result<()> {
         duplicate = faults.duplicate,
         backwards = faults.backwards,
         non_finite = faults.non_finite,
+        implausible = faults.implausible,
+        gyro_gaps = faults.gyro_gaps,
+        odo_gaps = faults.odo_gaps,
+        gyro_spikes = faults.gyro_spikes,
         "exit on {why}"
     );
     Ok(())

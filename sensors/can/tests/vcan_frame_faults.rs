@@ -717,11 +717,12 @@ fn vcan_fault_half_second_burst_loss_is_counted_bridged_and_flagged() {
 }
 
 /// Fault 3: a gyro spike, three yaw-rate frames at the signal's top (124.6 deg/s). The
-/// Toyota frames have no counter or checksum and the core has no yaw-rate plausibility
-/// gate: the spike is published, fused, and its integral is a heading error.
+/// Toyota frames have no counter or checksum, so gpsdr-can publishes them; the core's
+/// spike gate (a step of more than 50 deg/s from the previous sample) drops each and
+/// counts it, and the pose for a dropped sample repeats the previous one's time.
 #[test]
-fn vcan_fault_gyro_spike_passes_through_without_a_nan_or_a_stop() {
-    let name = "vcan_fault_gyro_spike_passes_through_without_a_nan_or_a_stop";
+fn vcan_fault_gyro_spike_is_published_then_dropped_and_counted_by_the_core() {
+    let name = "vcan_fault_gyro_spike_is_published_then_dropped_and_counted_by_the_core";
     let Some(tx) = vcan_or_skip(name, "vcan0") else {
         return;
     };
@@ -748,30 +749,29 @@ fn vcan_fault_gyro_spike_passes_through_without_a_nan_or_a_stop() {
     let d = run.daemon_exit.as_ref().unwrap();
     check_poses(name, &run);
     let poses = &run.seen.poses;
-    let hits: Vec<usize> = poses
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| p.yaw_rate_ccw_dps > 100.0)
-        .map(|(k, _)| k)
+    let over_100 = poses.iter().filter(|p| p.yaw_rate_ccw_dps > 100.0).count();
+    // A dropped sample's pose is the state at the previous sample: the same time.
+    let repeats: Vec<usize> = (1..poses.len())
+        .filter(|&k| poses[k].header.t_valid_ns == poses[k - 1].header.t_valid_ns)
         .collect();
-    // The heading error the spike leaves: (spike - true rate) over each frame's interval.
-    let heading_err_deg: f64 = hits
-        .iter()
-        .zip(&spiked)
-        .map(|(&k, (_, before))| {
-            let dt = (poses[k].header.t_valid_ns - poses[k - 1].header.t_valid_ns) as f64 * 1e-9;
-            (poses[k].yaw_rate_ccw_dps - before) * dt
-        })
-        .sum();
-    let last = *hits.last().unwrap();
-    let next = &poses[last + 1];
-    let bias = |p: &PoseV1| p.gyro_bias_dps;
+    // Heading across the spike against the rate just before it (the car's own turn over
+    // the same interval is well under a degree at the RAV4's rates).
+    let (heading_step_deg, span_s) = match (repeats.first(), repeats.last()) {
+        (Some(&a), Some(&b)) if a >= 1 && b + 1 < poses.len() => {
+            let (p0, p1) = (&poses[a - 1], &poses[b + 1]);
+            let dt = (p1.header.t_valid_ns - p0.header.t_valid_ns) as f64 * 1e-9;
+            let turn = -p0.yaw_rate_ccw_dps * dt;
+            let dh = (p1.heading_deg - p0.heading_deg + 540.0).rem_euclid(360.0) - 180.0;
+            ((dh - turn).abs(), dt)
+        }
+        _ => (f64::NAN, f64::NAN),
+    };
     eprintln!(
         "FIGURES {name}: 3 yaw frames at {top:.1} deg/s (they were {:?}); gpsdr-can: gyro {} \
-         dropped {}; gpsdrd: poses {} of {n_yaw} yaw frames, {} poses over 100 deg/s (yaw rate {:?}), \
-         the next {:.3} deg/s; heading error left by the spike {heading_err_deg:.2} deg; gyro bias \
-         {:.5} before, {:.5} after, {:.5} at the end deg/s; longest pose gap {:.3} s; flags on the \
-         spike poses {:?}",
+         dropped {}; gpsdrd: poses {} of {n_yaw} yaw frames, gyro_spikes {}, {over_100} poses \
+         over 100 deg/s, poses repeating the previous time at {repeats:?}; heading across the \
+         spike {heading_step_deg:.3} deg off the rate before it (over {span_s:.3} s); longest \
+         pose gap {:.3} s",
         spiked
             .iter()
             .map(|s| format!("{:.2}", s.1))
@@ -779,38 +779,28 @@ fn vcan_fault_gyro_spike_passes_through_without_a_nan_or_a_stop() {
         f(e, "gyro"),
         f(e, "dropped_frames"),
         f(d, "poses"),
-        hits.len(),
-        hits.iter()
-            .map(|&k| format!("{:.2}", poses[k].yaw_rate_ccw_dps))
-            .collect::<Vec<_>>(),
-        next.yaw_rate_ccw_dps,
-        bias(&poses[hits[0] - 1]),
-        bias(next),
-        bias(poses.last().unwrap()),
+        f(d, "gyro_spikes"),
         longest_pose_gap_s(poses),
-        hits.iter().map(|&k| poses[k].flags).collect::<Vec<_>>(),
     );
     assert_eq!(f(e, "frames"), written, "{e}");
     assert_eq!(f(e, "gyro"), n_yaw, "{e}");
     assert_eq!(
         f(e, "dropped_frames"),
         0,
-        "no counter or checksum to catch it: {e}"
+        "no counter or checksum to catch it on the bus: {e}"
     );
     assert_eq!(
         gyro_poses(poses),
         n_yaw,
         "one pose per yaw frame, spike included: {d}"
     );
-    assert_eq!(hits.len(), 3, "the three spike poses");
-    assert!(hits.windows(2).all(|w| w[1] == w[0] + 1), "consecutive");
+    assert_eq!(f(d, "gyro_spikes"), 3, "the core counted each spike: {d}");
+    assert_eq!(over_100, 0, "no pose carries the spike's rate");
+    assert_eq!(repeats.len(), 3, "three dropped samples: {repeats:?}");
+    assert!(repeats.windows(2).all(|w| w[1] == w[0] + 1), "consecutive");
     assert!(
-        next.yaw_rate_ccw_dps.abs() < 30.0,
-        "the rate comes back at once"
-    );
-    assert!(
-        (2.0..40.0).contains(&heading_err_deg),
-        "about 3 x 130 deg/s x 12 ms (more if the VM stalled there): {heading_err_deg}"
+        heading_step_deg < 0.5,
+        "the spike leaves the heading alone: {heading_step_deg:.3} deg (undropped, 3 x 130 deg/s x 12 ms is over 4 deg)"
     );
     assert!(
         longest_pose_gap_s(poses) < 0.5,

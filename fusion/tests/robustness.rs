@@ -52,6 +52,17 @@ fn error_m(pose: &Pose, drive: &Drive, i: usize) -> f64 {
     enu_offset(drive.truth[i].position, pose.position.unwrap()).norm_m()
 }
 
+/// Mean horizontal error of a fresh navigator's poses over a drive, from its 30th
+/// second (past start-up), every 10th pose.
+fn mean_error_m(d: &Drive) -> f64 {
+    let poses = run(&mut nav(), d);
+    let errs: Vec<f64> = (3_000..poses.len())
+        .step_by(10)
+        .map(|i| error_m(&poses[i], d, i))
+        .collect();
+    errs.iter().sum::<f64>() / errs.len() as f64
+}
+
 fn position_outcomes(poses: &[Pose]) -> Vec<(f64, Outcome)> {
     poses
         .iter()
@@ -203,15 +214,7 @@ fn late_fixes_are_applied_at_their_time_of_validity() {
             f.t_valid = *t_rx;
         }
     }
-    let mean_err = |d: &Drive| {
-        let poses = run(&mut nav(), d);
-        let errs: Vec<f64> = (3_000..poses.len())
-            .step_by(10)
-            .map(|i| error_m(&poses[i], d, i))
-            .collect();
-        errs.iter().sum::<f64>() / errs.len() as f64
-    };
-    let (good, bad) = (mean_err(&drive), mean_err(&naive));
+    let (good, bad) = (mean_error_m(&drive), mean_error_m(&naive));
     println!(
         "mean position error: fixes at their time of validity {good:.2} m; stamped on arrival {bad:.2} m"
     );
@@ -236,15 +239,7 @@ fn a_fix_that_arrives_ahead_of_the_gyro_is_compared_with_dr_carried_to_its_time(
         }
     }
     ahead.events.sort_by_key(|(t, _)| *t);
-    let mean_err = |d: &Drive| {
-        let poses = run(&mut nav(), d);
-        let errs: Vec<f64> = (3_000..poses.len())
-            .step_by(10)
-            .map(|i| error_m(&poses[i], d, i))
-            .collect();
-        errs.iter().sum::<f64>() / errs.len() as f64
-    };
-    let (in_order, early) = (mean_err(&drive), mean_err(&ahead));
+    let (in_order, early) = (mean_error_m(&drive), mean_error_m(&ahead));
     println!(
         "mean position error at 20 m/s: fixes after their gyro samples {in_order:.2} m; 0.6 s ahead of them {early:.2} m"
     );

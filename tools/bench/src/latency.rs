@@ -505,6 +505,13 @@ fn spawn_sensor_replays(
     ]);
     let t0 = mono_ns();
     let can = Proc::spawn("gpsdr-can", &bin("gpsdr-can"), &a, dir)?;
+    let gps = spawn_gps_replay(o, dir, bus_args)?;
+    let t_a = t0 + s_to_ns(o.warmup_s + 5.0);
+    Ok((can, gps, t_a, t_a + s_to_ns(o.duration_s)))
+}
+
+/// `gpsdr-gps --replay` of the drive's gps.tnmea at real time on the run's bus.
+fn spawn_gps_replay(o: &LatencyOptions, dir: &Path, bus_args: &[String]) -> Result<Proc> {
     let mut a: Vec<String> = bus_args.to_vec();
     a.extend([
         s("--replay"),
@@ -512,9 +519,7 @@ fn spawn_sensor_replays(
         s("--speed"),
         s(1),
     ]);
-    let gps = Proc::spawn("gpsdr-gps", &bin("gpsdr-gps"), &a, dir)?;
-    let t_a = t0 + s_to_ns(o.warmup_s + 5.0);
-    Ok((can, gps, t_a, t_a + s_to_ns(o.duration_s)))
+    Proc::spawn("gpsdr-gps", &o.gpsdrd.with_file_name("gpsdr-gps"), &a, dir)
 }
 
 /// A live `gpsdr-can` on a Unix socket (`interface = "unix:PATH"`), the bench's frame
@@ -557,14 +562,7 @@ fn spawn_kernel_readers(
         ],
         dir,
     )?;
-    let mut a: Vec<String> = bus_args.to_vec();
-    a.extend([
-        s("--replay"),
-        o.drive.join("gps.tnmea").display().to_string(),
-        s("--speed"),
-        s(1),
-    ]);
-    let gps = Proc::spawn("gpsdr-gps", &bin("gpsdr-gps"), &a, dir)?;
+    let gps = spawn_gps_replay(o, dir, bus_args)?;
     Ok((can, vec![frames, gps], t_a, t_a + s_to_ns(o.duration_s)))
 }
 

@@ -15,14 +15,13 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, channel};
+use std::sync::mpsc::channel;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use common::{WAIT, bin, data, field};
+use common::{Proc, WAIT, bin, data, field};
 use gpsdr_decode::candump::CandumpReader;
 use gpsdr_decode::drive_folder::DEFAULT_MAX_PULSES_PER_S;
 use gpsdr_ipc_types::gyro::gyro_valid;
@@ -144,69 +143,6 @@ fn play(tx: &CanSocket, frames: &[Frame], speed: f64) -> u64 {
         n += 1;
     }
     n
-}
-
-/// A process and its standard error, line by line (echoed with a tag).
-struct Proc {
-    name: &'static str,
-    child: Child,
-    log: Receiver<String>,
-}
-
-impl Proc {
-    fn spawn(name: &'static str, bus: &BusConfig, exe: &Path, args: &[&str]) -> Proc {
-        let mut child = Command::new(exe)
-            .args(args)
-            .env("GPSDR_IOX2_PREFIX", bus.prefix.as_ref().unwrap())
-            .env("GPSDR_IOX2_ROOT", bus.root.as_ref().unwrap())
-            .stdin(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap_or_else(|e| panic!("starting {}: {e}", exe.display()));
-        let (tx, rx) = channel();
-        let err = std::io::BufReader::new(child.stderr.take().unwrap());
-        std::thread::spawn(move || {
-            use std::io::BufRead;
-            for l in err.lines().map_while(Result::ok) {
-                eprintln!("[{name}] {l}");
-                if tx.send(l).is_err() {
-                    break;
-                }
-            }
-        });
-        Proc {
-            name,
-            child,
-            log: rx,
-        }
-    }
-
-    fn wait_log(&self, what: &str) -> String {
-        let end = Instant::now() + WAIT;
-        loop {
-            match self
-                .log
-                .recv_timeout(end.saturating_duration_since(Instant::now()))
-            {
-                Ok(l) if l.contains(what) => return l,
-                Ok(_) => {}
-                Err(e) => panic!("{}: no log line with {what:?} ({e})", self.name),
-            }
-        }
-    }
-
-    /// SIGTERM; the log line containing `what`; asserts a clean exit.
-    fn terminate(mut self, what: &str) -> String {
-        let st = Command::new("kill")
-            .args(["-TERM", &self.child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(st.success());
-        let line = self.wait_log(what);
-        let st = self.child.wait().unwrap();
-        assert!(st.success(), "{} exited with {st}", self.name);
-        line
-    }
 }
 
 /// gpsdrd: beside gpsdr-can (`cargo nextest run --workspace`), else in the build's

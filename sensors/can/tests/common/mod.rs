@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::{Receiver, channel};
 use std::time::{Duration, Instant};
@@ -39,36 +39,47 @@ pub fn field(line: &str, key: &str) -> u64 {
         .unwrap()
 }
 
-/// A running gpsdr-can and its standard error, line by line (echoed to ours).
+/// A running process and its standard error, line by line (echoed to ours, each line
+/// prefixed with its name).
 pub struct Proc {
+    pub name: &'static str,
     pub child: Child,
     pub log: Receiver<String>,
 }
 
 /// `gpsdr-can ARGS` on `bus`.
 pub fn spawn(bus: &BusConfig, args: &[&str]) -> Proc {
-    let mut child = Command::new(bin())
-        .args(args)
-        .env("GPSDR_IOX2_PREFIX", bus.prefix.as_ref().unwrap())
-        .env("GPSDR_IOX2_ROOT", bus.root.as_ref().unwrap())
-        .stdin(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let (tx, rx) = channel();
-    let err = BufReader::new(child.stderr.take().unwrap());
-    std::thread::spawn(move || {
-        for l in err.lines().map_while(Result::ok) {
-            eprintln!("[gpsdr-can] {l}");
-            if tx.send(l).is_err() {
-                break;
-            }
-        }
-    });
-    Proc { child, log: rx }
+    Proc::spawn("gpsdr-can", bus, &bin(), args)
 }
 
 impl Proc {
+    /// `exe ARGS` on `bus`, its standard error read by a thread.
+    pub fn spawn(name: &'static str, bus: &BusConfig, exe: &Path, args: &[&str]) -> Proc {
+        let mut child = Command::new(exe)
+            .args(args)
+            .env("GPSDR_IOX2_PREFIX", bus.prefix.as_ref().unwrap())
+            .env("GPSDR_IOX2_ROOT", bus.root.as_ref().unwrap())
+            .stdin(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("starting {}: {e}", exe.display()));
+        let (tx, rx) = channel();
+        let err = BufReader::new(child.stderr.take().unwrap());
+        std::thread::spawn(move || {
+            for l in err.lines().map_while(Result::ok) {
+                eprintln!("[{name}] {l}");
+                if tx.send(l).is_err() {
+                    break;
+                }
+            }
+        });
+        Proc {
+            name,
+            child,
+            log: rx,
+        }
+    }
+
     /// Log lines until one contains `what` (at most [`WAIT`]); that line.
     pub fn wait_log(&self, what: &str) -> String {
         let end = Instant::now() + WAIT;
@@ -79,8 +90,21 @@ impl Proc {
             {
                 Ok(l) if l.contains(what) => return l,
                 Ok(_) => {}
-                Err(e) => panic!("no log line with {what:?} ({e})"),
+                Err(e) => panic!("{}: no log line with {what:?} ({e})", self.name),
             }
         }
+    }
+
+    /// SIGTERM; the log line containing `what`; asserts a clean exit.
+    pub fn terminate(mut self, what: &str) -> String {
+        let st = Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(st.success());
+        let line = self.wait_log(what);
+        let st = self.child.wait().unwrap();
+        assert!(st.success(), "{} exited with {st}", self.name);
+        line
     }
 }

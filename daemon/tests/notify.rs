@@ -121,15 +121,7 @@ fn protocol(name: &str, mut cmd: Command, bus: &TestBus, check: impl Fn(&Bus)) {
 #[test]
 fn gpsdrd_speaks_the_protocol() {
     let bus = TestBus::new("notifyd");
-    let cfg = bus.dir.join("gpsdrd.toml");
-    std::fs::write(
-        &cfg,
-        format!(
-            "[vehicle]\nid = \"rav4\"\nmapping = {:?}\n[calibration]\npath = \"\"\n",
-            common::rav4().join("mapping.toml")
-        ),
-    )
-    .unwrap();
+    let cfg = bus.gpsdrd_config(&common::rav4());
     let mut cmd = bus.cmd(Path::new(env!("CARGO_BIN_EXE_gpsdrd")));
     cmd.arg("--config").arg(&cfg);
     protocol("gpsdrd", cmd, &bus, |client| {

@@ -42,15 +42,7 @@ fn count_files(bus: &TestBus) -> (usize, usize) {
 fn a_hundred_sigkills_of_the_gps_reader_leave_the_poses_going_and_no_files_behind() {
     let drive = common::rav4();
     let bus = TestBus::new("killloop");
-    let cfg = bus.dir.join("gpsdrd.toml");
-    std::fs::write(
-        &cfg,
-        format!(
-            "[vehicle]\nid = \"rav4\"\nmapping = {:?}\n[calibration]\npath = \"\"\n",
-            drive.join("mapping.toml")
-        ),
-    )
-    .unwrap();
+    let cfg = bus.gpsdrd_config(&drive);
     let mut sub = pose_sub(&bus, "csv", None);
     let (tx, rx) = mpsc::channel::<Instant>();
     let out = BufReader::new(sub.stdout.take().unwrap());

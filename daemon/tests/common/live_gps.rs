@@ -555,15 +555,7 @@ pub fn run_drive(
     let all = epochs(&drive);
 
     // gpsdrd, its default live merge; poses and status subscribed first.
-    let cfg = bus.dir.join("gpsdrd.toml");
-    std::fs::write(
-        &cfg,
-        format!(
-            "[vehicle]\nid = \"rav4\"\nmapping = {:?}\n[calibration]\npath = \"\"\n",
-            drive.join("mapping.toml")
-        ),
-    )
-    .unwrap();
+    let cfg = bus.gpsdrd_config(&drive);
     // The poses as they come (the CAN replay's lag), and all of them kept by the thread.
     let (pose_tx, pose_rx) = channel::<PoseRec>();
     let (mut pose_sub, pose_lines) = json_sub(&bus, "fusion/pose", move |l| {

@@ -23,6 +23,21 @@ impl TestBus {
         }
     }
 
+    /// A gpsdrd config in the scratch directory for the drive's car (vehicle `rav4`, no
+    /// calibration file): its path.
+    pub fn gpsdrd_config(&self, drive: &Path) -> PathBuf {
+        let cfg = self.dir.join("gpsdrd.toml");
+        std::fs::write(
+            &cfg,
+            format!(
+                "[vehicle]\nid = \"rav4\"\nmapping = {:?}\n[calibration]\npath = \"\"\n",
+                drive.join("mapping.toml")
+            ),
+        )
+        .unwrap();
+        cfg
+    }
+
     /// `exe` on this bus, standard input closed.
     pub fn cmd(&self, exe: &Path) -> Command {
         let mut c = Command::new(exe);

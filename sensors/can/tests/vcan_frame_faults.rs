@@ -829,13 +829,15 @@ fn vcan_fault_frozen_toyota_signals_are_not_detectable_and_do_not_stop_the_pose(
     // No flag says "frozen" (none exists); silent flags here could only come from a VM
     // stall of the writer, so they are printed, not asserted.
     // The poses over the freeze carry the frozen rate (give or take the bias estimate).
+    // A GYRO_SILENT pose (made from a wheel frame while a VM stall held the yaw frames
+    // back) reports no rate (0), so it is left out: it measures the stall, not the freeze.
     let held_yaw = yaw(frozen[1].as_ref().unwrap());
     let t_first = poses[0].header.t_valid_ns;
     let in_freeze: Vec<&PoseV1> = poses
         .iter()
         .filter(|p| {
             let t = (p.header.t_valid_ns - t_first) as f64 * 1e-9;
-            (t0 + 0.3..t1 - 0.3).contains(&t)
+            (t0 + 0.3..t1 - 0.3).contains(&t) && p.flags & pose_flags::GYRO_SILENT == 0
         })
         .collect();
     let spread = in_freeze

@@ -17,15 +17,22 @@ use gpsdr_ipc_types::services::GPS_FIX;
 use gpsdr_ipc_types::{Bus, GpsFixV1};
 use serialport::{SerialPort, TTYPort};
 
+/// How late the reader may stamp a write it was not scheduled for (a loaded machine).
+const READER_SCHED_SLACK_NS: i64 = 500_000_000;
+
 fn check_fix(f: &GpsFixV1, k: u32, seq: u64, window: (i64, i64)) {
     let kf = f64::from(k);
     assert_eq!(f.header.seq, seq, "seq of epoch {k}");
     assert_eq!(f.header.source, 1, "GPS_READER");
     assert_eq!(f.header.source_instance, 0);
     let t_rx = f.header.t_receive_ns;
+    // Never before its first byte was written; after the write window only by how long
+    // the reader waited for the CPU (the full suite on 2 cores: CI once saw it miss the
+    // 60 ms window).
     assert!(
-        (window.0..=window.1).contains(&t_rx),
-        "epoch {k}: receive time {t_rx} outside the write window {window:?}"
+        (window.0..=window.1 + READER_SCHED_SLACK_NS).contains(&t_rx),
+        "epoch {k}: receive time {t_rx} outside the write window {window:?} (+{} ms)",
+        READER_SCHED_SLACK_NS / 1_000_000
     );
     assert_eq!(
         f.header.t_valid_ns,

@@ -171,3 +171,35 @@ fn eval_report_writes_the_page_and_its_plots() {
     }
     let _ = std::fs::remove_dir_all(b);
 }
+
+#[test]
+fn eval_report_of_several_drives_plots_the_end_error_distribution() {
+    let b = base("report-many");
+    let (dir, report) = (b.join("drive"), b.join("report"));
+    simulate(&dir);
+    // The same drive twice: two windows of kind `outage`.
+    gpsdr(
+        &[
+            "eval",
+            "--outage",
+            OUTAGE,
+            "--report",
+            report.to_str().unwrap(),
+        ],
+        &[&dir, &dir],
+    );
+    let index = std::fs::read_to_string(report.join("index.html")).unwrap();
+    assert!(
+        index.contains("src=\"end_error-outage.svg\""),
+        "the distribution is not on the page"
+    );
+    let svg = std::fs::read_to_string(report.join("end_error-outage.svg")).unwrap();
+    assert!(
+        svg.starts_with("<svg") && svg.contains("<polyline"),
+        "{svg}"
+    );
+    for mode in ["motion-aided (2 windows)", "conventional (2 windows)"] {
+        assert!(svg.contains(mode), "{mode} not in the legend");
+    }
+    let _ = std::fs::remove_dir_all(b);
+}

@@ -302,3 +302,78 @@ pub fn class_svg(
     root.present()?;
     Ok(())
 }
+
+/// One mode's values for a distribution plot.
+pub struct Distribution<'a> {
+    pub name: &'a str,
+    pub color: RGBColor,
+    pub values: &'a [f64],
+}
+
+/// The share of windows whose figure is at most x (the empirical distribution), one
+/// step line per mode, with the 50, 68 and 95 % levels drawn across: where a line
+/// crosses them are the percentile table's p50, p68 and p95.
+pub fn distribution_svg(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    modes: &[Distribution<'_>],
+) -> PlotResult {
+    let root = SVGBackend::new(path, (900, 360)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let finite = || {
+        modes
+            .iter()
+            .flat_map(|m| m.values.iter())
+            .filter(|v| v.is_finite())
+    };
+    let x_max = finite().copied().fold(0.0, f64::max).max(1e-3) * 1.05;
+    let x_min = finite().copied().fold(0.0, f64::min);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x_min..x_max, 0.0..100.0)?;
+    chart
+        .configure_mesh()
+        .light_line_style(WHITE)
+        .x_desc(x_desc)
+        .y_desc("windows at most x, %")
+        .draw()?;
+    for (level, label) in [(50.0, "p50"), (68.0, "p68"), (95.0, "p95")] {
+        chart.draw_series(LineSeries::new(
+            [(x_min, level), (x_max, level)],
+            RGBColor(120, 120, 120).stroke_width(1),
+        ))?;
+        chart.draw_series(std::iter::once(Text::new(
+            label,
+            (x_min + 0.01 * (x_max - x_min), level + 4.5),
+            ("sans-serif", 13).into_font().color(&RGBColor(90, 90, 90)),
+        )))?;
+    }
+    for m in modes {
+        let mut v: Vec<f64> = m.values.iter().copied().filter(|v| v.is_finite()).collect();
+        v.sort_by(f64::total_cmp);
+        let n = v.len() as f64;
+        let mut pts = vec![(x_min, 0.0)];
+        for (i, &x) in v.iter().enumerate() {
+            pts.push((x, 100.0 * i as f64 / n));
+            pts.push((x, 100.0 * (i + 1) as f64 / n));
+        }
+        pts.push((x_max, 100.0));
+        let style = m.color.stroke_width(2);
+        chart
+            .draw_series(LineSeries::new(pts, style))?
+            .label(format!("{} ({} windows)", m.name, v.len()))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

@@ -909,7 +909,8 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
             _ => "gpsdr eval".to_string(),
         };
         let index = r.join("index.html");
-        std::fs::write(&index, page(&title, &html_rows(&rows), &sections))
+        let table_html = html_rows(&rows) + &super::eval_distribution::section(&windows, r)?;
+        std::fs::write(&index, page(&title, &table_html, &sections))
             .with_context(|| format!("writing {}", index.display()))?;
         eprintln!("gpsdr eval: open {} in a browser", index.display());
     }

@@ -1,0 +1,60 @@
+//! The report page's plots over all drives: per kind of window, the distribution of
+//! the end error (% of distance) for both modes, the percentile table drawn.
+
+use std::path::Path;
+
+use gpsdr_replay::report::{AIDED, CONVENTIONAL, Distribution, distribution_svg};
+
+use super::eval::Window;
+
+/// Writes `end_error-KIND.svg` into `out` for every kind of window with at least two
+/// windows, and returns the HTML that shows them (empty if none).
+pub fn section(windows: &[&Window], out: &Path) -> anyhow::Result<String> {
+    let mut kinds: Vec<&str> = windows.iter().map(|w| w.kind.as_str()).collect();
+    kinds.sort_unstable();
+    kinds.dedup();
+    let mut html = String::new();
+    for kind in kinds {
+        let of_kind: Vec<&&Window> = windows.iter().filter(|w| w.kind == kind).collect();
+        if of_kind.len() < 2 {
+            continue;
+        }
+        let aided: Vec<f64> = of_kind
+            .iter()
+            .map(|w| w.motion_aided.end_error_pct)
+            .collect();
+        let conventional: Vec<f64> = of_kind
+            .iter()
+            .map(|w| w.conventional.end_error_pct)
+            .collect();
+        let name = format!("end_error-{kind}.svg");
+        distribution_svg(
+            &out.join(&name),
+            &format!("End error over all {kind} windows"),
+            "end error, % of distance",
+            &[
+                Distribution {
+                    name: "motion-aided",
+                    color: AIDED,
+                    values: &aided,
+                },
+                Distribution {
+                    name: "conventional",
+                    color: CONVENTIONAL,
+                    values: &conventional,
+                },
+            ],
+        )
+        .map_err(|e| anyhow::anyhow!("plotting {name}: {e}"))?;
+        html.push_str(&format!(
+            "<img src=\"{name}\" alt=\"end error distribution, {kind}\">\n"
+        ));
+    }
+    if !html.is_empty() {
+        html.insert_str(
+            0,
+            "<p>The share of windows whose end error is at most x; the grey lines are 50, 68 and 95 %, so a line crosses them at the table's p50, p68 and p95.</p>\n",
+        );
+    }
+    Ok(html)
+}

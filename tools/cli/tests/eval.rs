@@ -120,11 +120,13 @@ fn eval_of_an_estimate_against_itself_is_zero_and_a_known_offset_is_known() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-#[test]
-fn eval_report_writes_the_page_and_its_plots() {
-    let b = base("report");
+/// `gpsdr eval --report` of one simulated drive, given `times` times; returns the
+/// test's folder and the report's.
+fn eval_report(name: &str, times: usize) -> (PathBuf, PathBuf) {
+    let b = base(name);
     let (dir, report) = (b.join("drive"), b.join("report"));
     simulate(&dir);
+    let dirs = vec![dir.as_path(); times];
     gpsdr(
         &[
             "eval",
@@ -133,8 +135,14 @@ fn eval_report_writes_the_page_and_its_plots() {
             "--report",
             report.to_str().unwrap(),
         ],
-        &[&dir],
+        &dirs,
     );
+    (b, report)
+}
+
+#[test]
+fn eval_report_writes_the_page_and_its_plots() {
+    let (b, report) = eval_report("report", 1);
     let index = std::fs::read_to_string(report.join("index.html")).unwrap();
     assert!(
         index.contains("<table>") && index.contains("p68"),
@@ -174,20 +182,8 @@ fn eval_report_writes_the_page_and_its_plots() {
 
 #[test]
 fn eval_report_of_several_drives_plots_the_end_error_distribution() {
-    let b = base("report-many");
-    let (dir, report) = (b.join("drive"), b.join("report"));
-    simulate(&dir);
     // The same drive twice: two windows of kind `outage`.
-    gpsdr(
-        &[
-            "eval",
-            "--outage",
-            OUTAGE,
-            "--report",
-            report.to_str().unwrap(),
-        ],
-        &[&dir, &dir],
-    );
+    let (b, report) = eval_report("report-many", 2);
     let index = std::fs::read_to_string(report.join("index.html")).unwrap();
     assert!(
         index.contains("src=\"end_error-outage.svg\""),

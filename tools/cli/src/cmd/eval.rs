@@ -60,8 +60,9 @@ pub struct EvalArgs {
     /// One JSON object on standard output (schema: docs/FORMATS.md)
     #[arg(long)]
     pub json: bool,
-    /// Write an HTML page with plots (track, errors, motion class, calibration) and
-    /// the percentile table to DIR/index.html
+    /// Write an HTML page with plots (track, errors, motion class, calibration), the
+    /// percentile table and, over several drives, the end error's distribution to
+    /// DIR/index.html
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
 }

@@ -222,7 +222,6 @@ impl NavConfig {
                 stop_rate_sigma_dps: 0.005,
                 straight_rate_sigma_dps: 0.3,
                 straight_curvature_radius_m: 3_000.0,
-                straight_correlation_s: 10.0,
             },
             odometer: OdometerConfig {
                 kind: odometer,

@@ -98,7 +98,6 @@ mod tests {
             stop_rate_sigma_dps: 0.0,
             straight_rate_sigma_dps: 0.0,
             straight_curvature_radius_m: 3_000.0,
-            straight_correlation_s: 0.0,
         }
     }
 

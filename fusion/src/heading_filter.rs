@@ -51,10 +51,6 @@ pub struct HeadingNoise {
     /// (`v / R`): a "straight" road bends, and at motorway speed gently enough to pass
     /// the straight thresholds while turning the car, m.
     pub straight_curvature_radius_m: f64,
-    /// The curvature and lane-keeping errors of consecutive straight windows are
-    /// correlated over about this long, s: treated as white they would be counted
-    /// again in every window, so each window's variance is scaled by this / T.
-    pub straight_correlation_s: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -250,7 +246,6 @@ mod tests {
             stop_rate_sigma_dps: 0.005,
             straight_rate_sigma_dps: 0.3,
             straight_curvature_radius_m: 3_000.0,
-            straight_correlation_s: 10.0,
         }
     }
 

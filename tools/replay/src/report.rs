@@ -312,7 +312,7 @@ pub struct Distribution<'a> {
 
 /// The share of windows whose figure is at most x (the empirical distribution), one
 /// step line per mode, with the 50, 68 and 95 % levels drawn across: where a line
-/// crosses them are the percentile table's p50, p68 and p95.
+/// crosses them are (to within one window) the percentile table's p50, p68 and p95.
 pub fn distribution_svg(
     path: &Path,
     title: &str,

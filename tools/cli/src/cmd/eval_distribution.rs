@@ -53,7 +53,7 @@ pub fn section(windows: &[&Window], out: &Path) -> anyhow::Result<String> {
     if !html.is_empty() {
         html.insert_str(
             0,
-            "<p>The share of windows whose end error is at most x; the grey lines are 50, 68 and 95 %, so a line crosses them at the table's p50, p68 and p95.</p>\n",
+            "<p>The share of windows whose end error is at most x; the grey lines are 50, 68 and 95 %, so a line crosses them at about the table's p50, p68 and p95 (the table interpolates between windows).</p>\n",
         );
     }
     Ok(html)

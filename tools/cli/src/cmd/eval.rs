@@ -332,14 +332,18 @@ fn row(kind: &str, figure: &'static str, mode: &'static str, v: &[f64]) -> Row {
     }
 }
 
-/// The percentile table over every drive's windows, by kind of window.
-pub fn table(windows: &[&Window], cons: &[[Consistency; 2]]) -> Vec<Row> {
+/// The kinds of the windows (`outage`, `tunnel`, `underground`), each once, sorted.
+pub fn window_kinds<'a>(windows: &[&'a Window]) -> Vec<&'a str> {
     let mut kinds: Vec<&str> = windows.iter().map(|w| w.kind.as_str()).collect();
-    kinds.dedup();
     kinds.sort_unstable();
     kinds.dedup();
+    kinds
+}
+
+/// The percentile table over every drive's windows, by kind of window.
+pub fn table(windows: &[&Window], cons: &[[Consistency; 2]]) -> Vec<Row> {
     let mut rows = Vec::new();
-    for kind in kinds {
+    for kind in window_kinds(windows) {
         let ws: Vec<&&Window> = windows.iter().filter(|w| w.kind == kind).collect();
         let by = |f: &dyn Fn(&OutageReport) -> Option<f64>, m: usize| -> Vec<f64> {
             ws.iter()

@@ -5,16 +5,13 @@ use std::path::Path;
 
 use gpsdr_replay::report::{AIDED, CONVENTIONAL, Distribution, distribution_svg};
 
-use super::eval::Window;
+use super::eval::{Window, window_kinds};
 
 /// Writes `end_error-KIND.svg` into `out` for every kind of window with at least two
 /// windows, and returns the HTML that shows them (empty if none).
 pub fn section(windows: &[&Window], out: &Path) -> anyhow::Result<String> {
-    let mut kinds: Vec<&str> = windows.iter().map(|w| w.kind.as_str()).collect();
-    kinds.sort_unstable();
-    kinds.dedup();
     let mut html = String::new();
-    for kind in kinds {
+    for kind in window_kinds(windows) {
         let of_kind: Vec<&&Window> = windows.iter().filter(|w| w.kind == kind).collect();
         if of_kind.len() < 2 {
             continue;

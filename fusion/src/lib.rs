@@ -41,6 +41,9 @@
 //! `docs/fusion.md` gives the definition and every decision where the paper is silent.
 #![forbid(unsafe_code)]
 
+// Time and units live in the ground crate every gpsdr crate uses; here under their old paths.
+pub use gpsdr_units::{time, units};
+
 pub mod classifier;
 pub mod config;
 pub mod error_coupling;
@@ -56,8 +59,7 @@ pub mod navigator;
 pub mod pose;
 pub mod position_filter;
 pub mod startup;
-pub mod time;
-pub mod units;
+
 pub mod velocity_filter;
 pub mod wheels;
 pub mod yaw_sign;

@@ -1,6 +1,6 @@
 //! Reading the monotonic clock, for the publish time stamp. (The core never reads a clock.)
 
-use gpsdr_fusion::MonoTime;
+use gpsdr_units::MonoTime;
 
 /// `CLOCK_MONOTONIC` now, the time base of every header field.
 pub fn monotonic_now() -> MonoTime {

@@ -46,15 +46,15 @@ c_consts! {
 }
 
 impl HeaderV1 {
-    pub fn t_valid(&self) -> gpsdr_fusion::MonoTime {
-        gpsdr_fusion::MonoTime::from_ns(self.t_valid_ns)
+    pub fn t_valid(&self) -> gpsdr_units::MonoTime {
+        gpsdr_units::MonoTime::from_ns(self.t_valid_ns)
     }
 
-    pub fn t_receive(&self) -> gpsdr_fusion::MonoTime {
-        gpsdr_fusion::MonoTime::from_ns(self.t_receive_ns)
+    pub fn t_receive(&self) -> gpsdr_units::MonoTime {
+        gpsdr_units::MonoTime::from_ns(self.t_receive_ns)
     }
 
-    pub fn t_publish(&self) -> gpsdr_fusion::MonoTime {
-        gpsdr_fusion::MonoTime::from_ns(self.t_publish_ns)
+    pub fn t_publish(&self) -> gpsdr_units::MonoTime {
+        gpsdr_units::MonoTime::from_ns(self.t_publish_ns)
     }
 }

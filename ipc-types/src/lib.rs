@@ -5,7 +5,7 @@
 //!
 //! ## Conventions (stated once)
 //!
-//! - **Time**: every `*_ns` instant is `CLOCK_MONOTONIC` nanoseconds (`gpsdr_fusion::MonoTime`),
+//! - **Time**: every `*_ns` instant is `CLOCK_MONOTONIC` nanoseconds (`gpsdr_units::MonoTime`),
 //!   except `utc_ns`, which is Unix time in nanoseconds. Ages and spans are `*_ns` too.
 //! - **Header**: every message begins with [`HeaderV1`]: time of validity, receive time,
 //!   publish time, sequence number, source.

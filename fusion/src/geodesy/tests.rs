@@ -255,3 +255,24 @@ fn nearby_latitude_terms_match_direct_ones_to_an_ulp_or_two() {
         assert_eq!(far.sin.to_bits(), LatTerms::new(lat0 + 1.0).sin.to_bits());
     }
 }
+
+/// The short cut inside [-180, 180) gives the bits `rem_euclid` gave.
+#[test]
+fn lon_wrapping_bit_for_bit_as_rem_euclid() {
+    let mut v = vec![
+        0.0,
+        -0.0,
+        180.0,
+        -180.0,
+        360.0,
+        f64::MIN_POSITIVE,
+        1e-300,
+        720.5,
+    ];
+    v.extend((-2_000..2_000).map(|i| i as f64 * 0.371_3));
+    for d in v {
+        let lon = crate::geodesy::wrap_lon_deg(d);
+        let lon_slow = (d + 180.0).rem_euclid(360.0) - 180.0;
+        assert_eq!(lon.to_bits(), lon_slow.to_bits(), "lon {d:e}");
+    }
+}

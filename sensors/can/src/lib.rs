@@ -32,7 +32,6 @@ use anyhow::Context;
 use gpsdr_decode::can_mapping::{CanSample, CarMapping, FrameFit, MappingConfig, Travel};
 use gpsdr_decode::can_monitor::{CanMonitor, MonitorCounts};
 use gpsdr_decode::candump::{CanRecord, Iface as LogIface};
-use gpsdr_fusion::time::{MonoTime, Span};
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gyro::gyro_valid;
 use gpsdr_ipc_types::header::source;
@@ -40,6 +39,7 @@ use gpsdr_ipc_types::notify::Notifier;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
 use gpsdr_ipc_types::wheel::{gear, wheel_valid};
 use gpsdr_ipc_types::{Bus, GyroSampleV1, HeaderV1, WheelSampleV1};
+use gpsdr_units::time::{MonoTime, Span};
 use socketcan::{CanFilter, CanSocket, Socket, SocketOptions};
 use tracing::{info, warn};
 

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use gpsdr_decode::candump::{CanRecord, CandumpWriter, Iface};
-use gpsdr_fusion::time::MonoTime;
+use gpsdr_units::time::MonoTime;
 
 use crate::realtime_now_ns;
 use crate::rx::RxFrame;

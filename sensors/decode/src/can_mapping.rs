@@ -17,8 +17,8 @@
 //! reverse = ["R"]                     # value-table names from the DBC
 //! ```
 
-use gpsdr_fusion::time::MonoTime;
-use gpsdr_fusion::units::{YawSign, kmh_to_mps};
+use gpsdr_units::time::MonoTime;
+use gpsdr_units::units::{YawSign, kmh_to_mps};
 use serde::Deserialize;
 use thiserror::Error;
 

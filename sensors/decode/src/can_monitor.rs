@@ -18,7 +18,7 @@
 //!   going down while the car drives forward) a reset.
 //! - **Kernel stamps** ([`RealtimeToMono`]).
 
-use gpsdr_fusion::time::{MonoTime, Span};
+use gpsdr_units::time::{MonoTime, Span};
 
 use crate::can_mapping::{CarMapping, FrameFit, Travel};
 use crate::can_signal::SignalLayout;

@@ -11,7 +11,7 @@
 
 use std::io::{self, BufRead, Write};
 
-use gpsdr_fusion::time::MonoTime;
+use gpsdr_units::time::MonoTime;
 use thiserror::Error;
 
 /// An interface name as written in a log (`can0`, `vcan1`), at most 15 bytes.

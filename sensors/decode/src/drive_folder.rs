@@ -19,7 +19,7 @@ use std::fs::File;
 use std::io::{self, BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
-use gpsdr_fusion::time::MonoTime;
+use gpsdr_units::time::MonoTime;
 use thiserror::Error;
 
 use crate::can_mapping::{CanSample, CarMapping, FrameFit, MappingError, Travel};

@@ -13,8 +13,8 @@
 use std::collections::{BTreeMap, VecDeque};
 
 use chrono::{NaiveDate, NaiveTime};
-use gpsdr_fusion::time::{MonoTime, Span};
-use gpsdr_fusion::units::knots_to_mps;
+use gpsdr_units::time::{MonoTime, Span};
+use gpsdr_units::units::knots_to_mps;
 use nmea::ParseResult;
 use nmea::sentences::rmc::RmcStatusOfFix;
 use nmea::sentences::{FaaMode, GgaData, GllData, GsaData, GstData, RmcData};
@@ -358,7 +358,7 @@ fn merge(p: &mut Partial, s: ParseResult, line: &str) {
                 p.vtg_speed_mps = v
                     .speed_over_ground
                     .map(|kn| knots_to_mps(f64::from(kn)))
-                    .or_else(|| nmea_line::vtg_kmh(line).map(gpsdr_fusion::units::kmh_to_mps));
+                    .or_else(|| nmea_line::vtg_kmh(line).map(gpsdr_units::units::kmh_to_mps));
             }
             if p.vtg_course_deg.is_none() {
                 p.vtg_course_deg = v.true_course.map(f64::from);

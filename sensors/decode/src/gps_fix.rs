@@ -1,7 +1,7 @@
 //! One assembled GPS fix: everything a receiver said about one cycle.
 
 use chrono::{NaiveDate, NaiveDateTime, NaiveTime, Timelike};
-use gpsdr_fusion::time::MonoTime;
+use gpsdr_units::time::MonoTime;
 
 /// GGA's fix quality field. `DeadReckoning` (6) is the receiver's own estimate and is
 /// never a GPS fix.

@@ -12,7 +12,7 @@
 use std::collections::VecDeque;
 use std::io::BufRead;
 
-use gpsdr_fusion::time::MonoTime;
+use gpsdr_units::time::MonoTime;
 
 use crate::drive_folder::TimedFix;
 use crate::gps_epoch::{EpochAssembler, EpochConfig, NmeaCounts};
@@ -24,7 +24,7 @@ pub struct GpsLogFixes<G> {
     reader: TnmeaReader<G>,
     asm: EpochAssembler,
     clock: ValidityClock,
-    timeout: gpsdr_fusion::time::Span,
+    timeout: gpsdr_units::time::Span,
     next: VecDeque<TimedFix>,
     done: bool,
     last_rx: Option<MonoTime>,

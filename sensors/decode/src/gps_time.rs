@@ -26,7 +26,7 @@
 use std::collections::VecDeque;
 
 use chrono::NaiveDate;
-use gpsdr_fusion::time::{Latency, MonoTime, Span};
+use gpsdr_units::time::{Latency, MonoTime, Span};
 
 use crate::gps_fix::GpsFix;
 

@@ -8,7 +8,7 @@
 //!
 //! Units are in the names (`speed_mps`, `yaw_rate_ccw_dps`); yaw rate is
 //! counter-clockwise positive and course is clockwise from true north, as in
-//! `gpsdr_fusion::units`. Times are `gpsdr_fusion::time::MonoTime`. Nothing here opens a
+//! `gpsdr_units::units`. Times are `gpsdr_units::time::MonoTime`. Nothing here opens a
 //! socket, and only [`drive_folder::DriveFolder`] opens files (its folder's own):
 //! every reader and writer takes `Read`/`Write`.
 #![forbid(unsafe_code)]

@@ -5,7 +5,7 @@
 
 use std::io::{self, BufRead, Write};
 
-use gpsdr_fusion::time::MonoTime;
+use gpsdr_units::time::MonoTime;
 use thiserror::Error;
 
 /// One line of a (timestamped) NMEA log.

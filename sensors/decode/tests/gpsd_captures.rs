@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use gpsdr_decode::gps_epoch::{EpochAssembler, EpochConfig};
 use gpsdr_decode::gps_fix::GpsFix;
-use gpsdr_fusion::time::MonoTime;
+use gpsdr_units::time::MonoTime;
 use serde_json::Value;
 
 fn data_dir() -> PathBuf {

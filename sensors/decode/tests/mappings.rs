@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use gpsdr_decode::can_mapping::{CanSample, CarMapping, FrameFit, MappingError, Travel};
-use gpsdr_fusion::time::MonoTime;
+use gpsdr_units::time::MonoTime;
 
 fn data(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

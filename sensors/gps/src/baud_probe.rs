@@ -10,7 +10,7 @@
 use std::time::{Duration, Instant};
 
 use gpsdr_decode::nmea_line::parse_line;
-use gpsdr_fusion::time::MonoTime;
+use gpsdr_units::time::MonoTime;
 
 use crate::LineSplitter;
 use crate::config::{AUTO_BAUDS, PROBE_VALID_LINES};

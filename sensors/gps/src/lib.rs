@@ -32,7 +32,6 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use gpsdr_decode::gps_epoch::{EpochAssembler, EpochConfig, NmeaCounts};
 use gpsdr_decode::gps_fix::GpsFix;
-use gpsdr_fusion::time::{MonoTime, Span};
 use gpsdr_ipc_types::bus::SeqCounter;
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gps_fix::gps_fix_valid as v;
@@ -40,6 +39,7 @@ use gpsdr_ipc_types::header::source;
 use gpsdr_ipc_types::notify::Notifier;
 use gpsdr_ipc_types::services::GPS_FIX;
 use gpsdr_ipc_types::{Bus, GpsFixV1, HeaderV1, TopicPublisher};
+use gpsdr_units::time::{MonoTime, Span};
 use tracing::{debug, info, warn};
 
 use baud_probe::{BaudProbe, ProbeCounts};

@@ -14,8 +14,8 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use gpsdr_decode::nmea_line::trim_eol;
 use gpsdr_decode::tnmea::TnmeaWriter;
-use gpsdr_fusion::time::MonoTime;
 use gpsdr_ipc_types::clock::monotonic_now;
+use gpsdr_units::time::MonoTime;
 
 /// `CLOCK_REALTIME` now, ns since the Unix epoch.
 pub fn realtime_now_ns() -> i64 {

@@ -25,11 +25,11 @@ use anyhow::Context;
 use gpsdr_decode::gps_epoch::EpochConfig;
 use gpsdr_decode::gps_log::GpsLogFixes;
 use gpsdr_decode::gps_time::ValidityConfig;
-use gpsdr_fusion::time::{Latency, Span};
 use gpsdr_ipc_types::bus::SeqCounter;
 use gpsdr_ipc_types::services::GPS_FIX;
 use gpsdr_ipc_types::{Bus, GpsFixV1};
 use gpsdr_pace::{PosePacer, SpeedClock, sleep_unless_stopped, wait_until};
+use gpsdr_units::time::{Latency, Span};
 use tracing::{info, warn};
 
 use crate::{Config, fix_message, span};

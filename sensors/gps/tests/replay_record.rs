@@ -19,9 +19,9 @@ use common::{Env, epoch, link, num, pty_pair, receive};
 use gpsdr_decode::gps_epoch::EpochConfig;
 use gpsdr_decode::gps_log::GpsLogFixes;
 use gpsdr_decode::tnmea::TnmeaReader;
-use gpsdr_fusion::time::Span;
 use gpsdr_ipc_types::services::GPS_FIX;
 use gpsdr_ipc_types::{Bus, GpsFixV1};
+use gpsdr_units::time::Span;
 use serialport::SerialPort;
 
 fn rav4_gps() -> PathBuf {

@@ -13,7 +13,7 @@ use gpsdr_decode::can_mapping::{CanSample, FrameFit, Travel};
 use gpsdr_decode::can_monitor::{CanMonitor, PulseTracker};
 use gpsdr_decode::candump::{CanRecord, Iface};
 use gpsdr_decode::drive_folder::DEFAULT_MAX_PULSES_PER_S;
-use gpsdr_fusion::time::{MonoTime, Span};
+use gpsdr_units::time::{MonoTime, Span};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -4,7 +4,7 @@
 #![no_main]
 
 use gpsdr_decode::candump::{self, CandumpReader, CandumpWriter};
-use gpsdr_fusion::time::MonoTime;
+use gpsdr_units::time::MonoTime;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -8,7 +8,7 @@
 
 use gpsdr_decode::gps_epoch::{EpochAssembler, EpochConfig};
 use gpsdr_decode::gps_time::{ValidityClock, ValidityConfig};
-use gpsdr_fusion::time::{MonoTime, Span};
+use gpsdr_units::time::{MonoTime, Span};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -6,7 +6,7 @@
 #![no_main]
 
 use gpsdr_decode::can_mapping::CarMapping;
-use gpsdr_fusion::time::MonoTime;
+use gpsdr_units::time::MonoTime;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -29,7 +29,7 @@ use std::io::{self, Write};
 use gpsdr_decode::can_mapping::{CarMapping, MappingError};
 use gpsdr_decode::can_signal::{EncodeError, SignalLayout};
 use gpsdr_decode::candump::{CanRecord, CandumpWriter, Iface};
-use gpsdr_fusion::MonoTime;
+use gpsdr_units::MonoTime;
 
 use crate::drive::{Car, Drive};
 use crate::rng::SimRng;

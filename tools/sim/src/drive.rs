@@ -1,6 +1,6 @@
 //! One simulated drive: the truth and every sensor's typed samples, in memory.
 
-use gpsdr_fusion::MonoTime;
+use gpsdr_units::MonoTime;
 
 use crate::geo::Ellipsoid;
 use crate::scenario::{Scenario, resolve_zones};

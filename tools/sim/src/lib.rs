@@ -28,7 +28,7 @@ pub mod table;
 pub mod truth;
 
 pub use drive::{Car, Drive, SimError, SimOptions, simulate};
-pub use gpsdr_fusion::MonoTime;
+pub use gpsdr_units::MonoTime;
 pub use run::{RunError, SimArgs, run};
 pub use scenario::Scenario;
 pub use table::{SensorTable, TableError};

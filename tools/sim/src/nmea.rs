@@ -25,7 +25,7 @@
 //!   `\r\n` included).
 
 use gpsdr_decode::nmea_line::with_checksum;
-use gpsdr_fusion::MonoTime;
+use gpsdr_units::MonoTime;
 
 use crate::sensors::GpsFix;
 

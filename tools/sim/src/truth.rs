@@ -11,7 +11,7 @@
 //! counter-clockwise positive (a left turn is positive) in deg/s; speed signed along
 //! the car's axis (negative reversing).
 
-use gpsdr_fusion::MonoTime;
+use gpsdr_units::MonoTime;
 
 use crate::geo::{Ellipsoid, wrap_360};
 use crate::table::TruthParams;

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use gpsdr_decode::nmea_line::with_checksum;
 use gpsdr_decode::tnmea::TnmeaWriter;
-use gpsdr_fusion::time::MonoTime;
+use gpsdr_units::time::MonoTime;
 
 pub fn data(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

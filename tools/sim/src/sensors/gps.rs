@@ -9,7 +9,7 @@
 //! the receiver needs `reacquire_s` to fix again. Every fix is output `latency` after
 //! its time of validity.
 
-use gpsdr_fusion::MonoTime;
+use gpsdr_units::MonoTime;
 use serde::{Deserialize, Serialize};
 
 use crate::geo::{Ellipsoid, wrap_360};

@@ -3,7 +3,7 @@
 //! One error model for both: `omega_m = (1 + sf + asym * sign(omega)) * cos(tilt) * omega
 //! + b(t) + n`, with `b(t) = b0 + Gauss-Markov instability + random walk` and white `n`.
 
-use gpsdr_fusion::MonoTime;
+use gpsdr_units::MonoTime;
 
 use crate::rng::{GaussMarkov, SimRng};
 use crate::table::{GyroVoltageParams, InitialBias, RateErrorParams};

@@ -8,7 +8,7 @@
 //! while accelerating and on all wheels while braking. Counters count edges in either
 //! direction; direction is reported apart.
 
-use gpsdr_fusion::MonoTime;
+use gpsdr_units::MonoTime;
 
 use crate::rng::SimRng;
 use crate::table::{OdometerParams, TruthParams};

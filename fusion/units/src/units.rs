@@ -178,9 +178,6 @@ mod tests {
         v.extend((-2_000..2_000).map(|i| i as f64 * 0.371_3));
         for d in v {
             assert_eq!(wrap_deg_360(d).to_bits(), slow(d).to_bits(), "{d:e}");
-            let lon = crate::geodesy::wrap_lon_deg(d);
-            let lon_slow = (d + 180.0).rem_euclid(360.0) - 180.0;
-            assert_eq!(lon.to_bits(), lon_slow.to_bits(), "lon {d:e}");
         }
         assert!(wrap_deg_360(f64::NAN).is_nan());
     }

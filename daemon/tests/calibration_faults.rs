@@ -18,9 +18,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
-use common::procs::{TestBus, kill, sensor_replays};
 use gpsdr_daemon::calibration::{self, CalibrationFile, CalibrationLoadError};
 use gpsdr_fusion::startup::Calibration;
+use gpsdr_test_support::{TestBus, sensor_replays, signal};
 
 fn mapping() -> PathBuf {
     common::rav4().join("mapping.toml")
@@ -155,13 +155,13 @@ fn sigkill_between_fsync_and_rename_keeps_the_old_file_whole() {
     );
     // Let the core learn from part of the drive, then ask for the exit save.
     std::thread::sleep(Duration::from_secs(3));
-    kill(run.daemon.id(), "TERM");
+    signal(run.daemon.id(), "TERM");
     assert!(
         run.wait_for("between fsync and rename", Duration::from_secs(20))
             .is_some(),
         "the daemon reached the window"
     );
-    kill(run.daemon.id(), "KILL");
+    signal(run.daemon.id(), "KILL");
     run.stop();
     let tmp = bus.dir.join("calibration.toml.tmp");
     let new_bytes = std::fs::read(&tmp).expect("the new file was written and fsynced");
@@ -189,7 +189,7 @@ fn sigkill_between_fsync_and_rename_keeps_the_old_file_whole() {
             .is_some()
     );
     run.until_running();
-    kill(run.daemon.id(), "TERM");
+    signal(run.daemon.id(), "TERM");
     assert!(
         run.wait_for("calibration saved", Duration::from_secs(20))
             .is_some()
@@ -216,7 +216,7 @@ fn sigkill_at_random_moments_always_leaves_a_whole_calibration() {
         let after = Duration::from_millis(300 + x % 2000);
         let run = start(&bus, &cfg, &[], true);
         std::thread::sleep(after);
-        kill(run.daemon.id(), "KILL");
+        signal(run.daemon.id(), "KILL");
         run.stop();
         let bytes = std::fs::read(&cal).expect("a calibration file is always there");
         match calibration::load(&cal, "rav4", &mapping_hash()) {
@@ -273,7 +273,7 @@ fn corrupt_or_truncated_files_are_reported_ignored_and_replaced() {
         );
         println!("{what}: {line}");
         run.until_running();
-        kill(run.daemon.id(), "TERM");
+        signal(run.daemon.id(), "TERM");
         assert!(
             run.wait_for("calibration saved", Duration::from_secs(20))
                 .is_some()
@@ -330,7 +330,7 @@ fn a_full_disk_is_reported_and_the_old_file_stays() {
             .is_some()
     );
     std::thread::sleep(Duration::from_secs(3));
-    kill(run.daemon.id(), "TERM");
+    signal(run.daemon.id(), "TERM");
     let line = run
         .wait_for("saving the calibration", Duration::from_secs(20))
         .expect("the failed save is reported");

@@ -28,7 +28,7 @@ fn world_writable_or_oversized_config_is_refused_by_name() {
     assert!(err.contains("writable by every user (mode 0666)"), "{err}");
     // The sensor processes' configs too.
     for (pkg, bin) in [("gpsdr-gps", "gpsdr-gps"), ("gpsdr-can", "gpsdr-can")] {
-        let o = Command::new(common::procs::workspace_exe(pkg, bin))
+        let o = Command::new(gpsdr_test_support::workspace_exe(pkg, bin))
             .arg("--config")
             .arg(&cfg)
             .arg("--print-config")

@@ -12,7 +12,8 @@ use std::process::Stdio;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use common::procs::{TestBus, kill, pose_sub, sensor_replays};
+use common::procs::pose_sub;
+use gpsdr_test_support::{TestBus, sensor_replays, signal};
 
 fn t_valid_ns(line: &str) -> i64 {
     let v: serde_json::Value = serde_json::from_str(line).unwrap();
@@ -76,7 +77,7 @@ fn subscribers_carry_on_across_a_daemon_sigkill_and_restart() {
         );
     }
     let killed_at = Instant::now();
-    kill(daemon.id(), "KILL");
+    signal(daemon.id(), "KILL");
     let _ = daemon.wait();
     let before = got.len();
     let saved = std::fs::read_to_string(&cal).expect("the old daemon had saved a calibration");
@@ -89,7 +90,7 @@ fn subscribers_carry_on_across_a_daemon_sigkill_and_restart() {
     let can_ok = can.wait().unwrap().success();
     let _ = gps.kill();
     let _ = gps.wait();
-    kill(daemon.id(), "TERM");
+    signal(daemon.id(), "TERM");
     let _ = daemon.wait();
     let _ = sub.kill();
     let _ = sub.wait();

@@ -13,7 +13,8 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Child, ChildStdout, Stdio};
 
-use common::procs::{TestBus, gps_replay, kill, pose_sub, sensor_replays};
+use common::procs::pose_sub;
+use gpsdr_test_support::{TestBus, gps_replay, sensor_replays, signal};
 
 use gpsdr_ipc_types::PoseV1;
 use gpsdr_ipc_types::pose::{fusion_mode, pose_flags};
@@ -103,7 +104,7 @@ fn stop(mut p: Pipeline) {
     assert!(p.can.wait().unwrap().success(), "CAN publisher");
     let _ = p.gps.wait();
     // SIGTERM: a clean exit that saves the calibration.
-    kill(p.daemon.id(), "TERM");
+    signal(p.daemon.id(), "TERM");
     assert!(p.daemon.wait().unwrap().success(), "gpsdrd on SIGTERM");
 }
 

@@ -15,10 +15,11 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::procs::{TestBus, workspace_exe};
+use common::procs::gpsdrd_config;
 use gpsdr_ipc_types::iceoryx2::prelude::*;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL, FUSION_POSE, FUSION_STATUS, GPS_FIX};
-use gpsdr_ipc_types::{Bus, BusConfig, GpsFixV1, GyroSampleV1, PoseV1, StatusV1, WheelSampleV1};
+use gpsdr_ipc_types::{Bus, GpsFixV1, GyroSampleV1, PoseV1, StatusV1, WheelSampleV1};
+use gpsdr_test_support::{TestBus, workspace_exe};
 
 const WATCHDOG: Duration = Duration::from_secs(1);
 const STALL_AFTER: Duration = Duration::from_secs(4);
@@ -68,11 +69,7 @@ fn protocol(name: &str, mut cmd: Command, bus: &TestBus, check: impl Fn(&Bus)) {
         first.starts_with("READY=1"),
         "{name}: first message {first:?}"
     );
-    let bus_cfg = BusConfig {
-        prefix: Some(bus.prefix.clone()),
-        root: Some(bus.root.to_string_lossy().into_owned()),
-    };
-    check(&Bus::open("notify-test", &bus_cfg).unwrap());
+    check(&Bus::open("notify-test", &bus.bus_config()).unwrap());
 
     // Pings until the stall, then none.
     sock.set_read_timeout(Some(WATCHDOG * 2)).unwrap();
@@ -121,7 +118,7 @@ fn protocol(name: &str, mut cmd: Command, bus: &TestBus, check: impl Fn(&Bus)) {
 #[test]
 fn gpsdrd_speaks_the_protocol() {
     let bus = TestBus::new("notifyd");
-    let cfg = bus.gpsdrd_config(&common::rav4());
+    let cfg = gpsdrd_config(&bus, &common::rav4());
     let mut cmd = bus.cmd(Path::new(env!("CARGO_BIN_EXE_gpsdrd")));
     cmd.arg("--config").arg(&cfg);
     protocol("gpsdrd", cmd, &bus, |client| {
@@ -135,7 +132,7 @@ fn gpsdr_gps_speaks_the_protocol_while_its_receiver_is_missing() {
     let bus = TestBus::new("notifyg");
     let cfg = bus.dir.join("gpsdr-gps.toml");
     std::fs::write(&cfg, "[serial]\ndevice = \"/nonexistent/gps0\"\n").unwrap();
-    let mut cmd = bus.cmd(&workspace_exe("gpsdr-gps", "gpsdr-gps"));
+    let mut cmd = bus.cmd(workspace_exe("gpsdr-gps", "gpsdr-gps"));
     cmd.arg("--config").arg(&cfg);
     protocol("gpsdr-gps", cmd, &bus, |client| {
         assert_eq!(publishers::<GpsFixV1>(client, GPS_FIX.spec.name), 1);
@@ -154,7 +151,7 @@ fn gpsdr_can_speaks_the_protocol_while_its_interface_is_missing() {
         ),
     )
     .unwrap();
-    let mut cmd = bus.cmd(&workspace_exe("gpsdr-can", "gpsdr-can"));
+    let mut cmd = bus.cmd(workspace_exe("gpsdr-can", "gpsdr-can"));
     cmd.arg("--config").arg(&cfg);
     protocol("gpsdr-can", cmd, &bus, |client| {
         assert_eq!(publishers::<GyroSampleV1>(client, CAN_GYRO.spec.name), 1);

@@ -11,10 +11,11 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-use common::procs::{TestBus, gpsdr_exe, kill, pose_sub, sensor_replays};
+use common::procs::{gpsdr_exe, pose_sub};
 use gpsdr_daemon::calibration::{self, CalibrationFile};
 use gpsdr_fusion::Geodetic;
 use gpsdr_fusion::startup::Calibration;
+use gpsdr_test_support::{TestBus, sensor_replays, signal};
 
 /// The hash gpsdrd checks a calibration file against: the mapping and its DBC.
 fn mapping_hash(mapping: &Path) -> String {
@@ -86,7 +87,7 @@ fn a_recorded_run_replays_to_the_same_poses_bit_for_bit() {
     let (mut can, mut gps) = sensor_replays(&bus, &drive, "2");
     assert!(can.wait().unwrap().success(), "CAN publisher");
     let _ = gps.wait();
-    kill(daemon.id(), "TERM");
+    signal(daemon.id(), "TERM");
     assert!(daemon.wait().unwrap().success(), "gpsdrd on SIGTERM");
     let live = reader.join().unwrap();
     let _ = sub.wait();

@@ -13,16 +13,11 @@ use std::process::Stdio;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use common::procs::{TestBus, can_replay, gps_replay, kill, pose_sub};
+use common::procs::{gpsdrd_config, pose_sub};
+use gpsdr_test_support::{TestBus, can_replay, gps_replay, signal};
 
 fn count_files(bus: &TestBus) -> (usize, usize) {
-    let shm = std::fs::read_dir("/dev/shm")
-        .map(|d| {
-            d.flatten()
-                .filter(|e| e.file_name().to_string_lossy().starts_with(&bus.prefix))
-                .count()
-        })
-        .unwrap_or(0);
+    let shm = bus.shm_files().len();
     fn walk(p: &Path) -> usize {
         std::fs::read_dir(p)
             .map(|d| {
@@ -35,14 +30,14 @@ fn count_files(bus: &TestBus) -> (usize, usize) {
             })
             .unwrap_or(0)
     }
-    (shm, walk(&bus.root))
+    (shm, walk(Path::new(&bus.root)))
 }
 
 #[test]
 fn a_hundred_sigkills_of_the_gps_reader_leave_the_poses_going_and_no_files_behind() {
     let drive = common::rav4();
     let bus = TestBus::new("killloop");
-    let cfg = bus.gpsdrd_config(&drive);
+    let cfg = gpsdrd_config(&bus, &drive);
     let mut sub = pose_sub(&bus, "csv", None);
     let (tx, rx) = mpsc::channel::<Instant>();
     let out = BufReader::new(sub.stdout.take().unwrap());
@@ -72,7 +67,7 @@ fn a_hundred_sigkills_of_the_gps_reader_leave_the_poses_going_and_no_files_behin
     for i in 0..kills {
         // 150 to 450 ms alive: sometimes mid-fix, sometimes before its first.
         std::thread::sleep(Duration::from_millis(150 + (i * 37) % 300));
-        kill(gps.id(), "KILL");
+        signal(gps.id(), "KILL");
         let _ = gps.wait();
         gps = start_gps();
         poses.extend(rx.try_iter());
@@ -80,12 +75,12 @@ fn a_hundred_sigkills_of_the_gps_reader_leave_the_poses_going_and_no_files_behin
     let kill_s = t_kills.elapsed().as_secs_f64();
     std::thread::sleep(Duration::from_millis(500));
     let files_after = count_files(&bus);
-    kill(gps.id(), "TERM");
+    signal(gps.id(), "TERM");
     let _ = gps.wait();
-    kill(can.id(), "TERM");
+    signal(can.id(), "TERM");
     let _ = can.wait();
     poses.extend(rx.try_iter());
-    kill(daemon.id(), "TERM");
+    signal(daemon.id(), "TERM");
     let daemon_ok = daemon.wait().unwrap().success();
     let _ = sub.kill();
     let _ = sub.wait();

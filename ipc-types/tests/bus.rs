@@ -8,42 +8,8 @@ use gpsdr_ipc_types::iceoryx2::service::builder::publish_subscribe::{
     PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
 };
 use gpsdr_ipc_types::services::{self, Topic};
-use gpsdr_ipc_types::{Bus, BusConfig, GyroSampleV1, PoseV1, ServiceId};
-
-/// A private bus whose files are removed on drop.
-struct TestBus {
-    config: BusConfig,
-    prefix: String,
-    root: String,
-}
-
-impl TestBus {
-    fn new(test: &str) -> TestBus {
-        let prefix = format!("gpsdrt{}{test}_", std::process::id());
-        let root = format!("/tmp/gpsdr-test-{}-{test}/", std::process::id());
-        TestBus {
-            config: BusConfig {
-                prefix: Some(prefix.clone()),
-                root: Some(root.clone()),
-            },
-            prefix,
-            root,
-        }
-    }
-}
-
-impl Drop for TestBus {
-    fn drop(&mut self) {
-        std::fs::remove_dir_all(&self.root).ok();
-        if let Ok(entries) = std::fs::read_dir("/dev/shm") {
-            for e in entries.flatten() {
-                if e.file_name().to_string_lossy().starts_with(&self.prefix) {
-                    std::fs::remove_file(e.path()).ok();
-                }
-            }
-        }
-    }
-}
+use gpsdr_ipc_types::{Bus, GyroSampleV1, PoseV1, ServiceId};
+use gpsdr_test_support::TestBus;
 
 #[test]
 fn table_names_every_service_once() {
@@ -83,7 +49,7 @@ fn table_names_every_service_once() {
 #[test]
 fn published_poses_arrive_in_order_with_seq_and_publish_time_stamped() {
     let tb = TestBus::new("order");
-    let bus = Bus::open("test-order", &tb.config).unwrap();
+    let bus = Bus::open("test-order", &tb.bus_config()).unwrap();
     let sub = bus.subscriber(services::FUSION_POSE).unwrap();
     let mut publisher = bus.publisher(services::FUSION_POSE).unwrap();
     assert_eq!(publisher.subscriber_count(), 1);
@@ -118,7 +84,7 @@ fn published_poses_arrive_in_order_with_seq_and_publish_time_stamped() {
 #[test]
 fn a_late_subscriber_gets_the_pose_history() {
     let tb = TestBus::new("history");
-    let bus = Bus::open("test-history", &tb.config).unwrap();
+    let bus = Bus::open("test-history", &tb.bus_config()).unwrap();
     let mut publisher = bus.publisher(services::FUSION_POSE).unwrap();
     publisher
         .publish(PoseV1 {
@@ -143,7 +109,7 @@ fn a_late_subscriber_gets_the_pose_history() {
 #[test]
 fn opening_a_service_with_the_wrong_type_is_a_typed_error() {
     let tb = TestBus::new("types");
-    let bus = Bus::open("test-types", &tb.config).unwrap();
+    let bus = Bus::open("test-types", &tb.bus_config()).unwrap();
     let _pose = bus.subscriber(services::FUSION_POSE).unwrap();
     // A hand-made topic that points the gyro type at the pose service.
     let wrong: Topic<GyroSampleV1> = Topic::outside_the_table(services::FUSION_POSE.spec);
@@ -165,8 +131,8 @@ fn opening_a_service_with_the_wrong_type_is_a_typed_error() {
 #[test]
 fn separate_prefixes_are_separate_buses() {
     let (ta, tb) = (TestBus::new("sepa"), TestBus::new("sepb"));
-    let bus_a = Bus::open("test-sep-a", &ta.config).unwrap();
-    let bus_b = Bus::open("test-sep-b", &tb.config).unwrap();
+    let bus_a = Bus::open("test-sep-a", &ta.bus_config()).unwrap();
+    let bus_b = Bus::open("test-sep-b", &tb.bus_config()).unwrap();
     let sub_b = bus_b.subscriber(services::CAN_GYRO).unwrap();
     let mut pub_a = bus_a.publisher(services::CAN_GYRO).unwrap();
     assert_eq!(pub_a.publish(GyroSampleV1::default()).unwrap(), 0);

@@ -18,13 +18,17 @@ use std::os::fd::AsRawFd;
 use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
-use std::sync::mpsc::{Receiver, channel};
+use std::sync::mpsc::channel;
 use std::time::{Duration, Instant};
 
 use gpsdr_decode::nmea_line::with_checksum;
 use gpsdr_ipc_types::clock::monotonic_now;
 
-use super::procs::{TestBus, gpsdr_exe, kill, pose_sub, workspace_exe};
+use super::procs::{gpsdr_exe, gpsdrd_config, pose_sub};
+use gpsdr_test_support::{Proc, TestBus, signal, wait_for_line, workspace_exe};
+
+/// How long a process's log line may take to come.
+const LOG_WAIT: Duration = Duration::from_secs(30);
 
 /// One pose as `gpsdr sub --format json` prints it (the fields the fault tests read).
 #[derive(Clone, Debug)]
@@ -302,62 +306,6 @@ fn open_pty() -> Pty {
     }
 }
 
-/// A child whose standard error is read into lines (echoed with a prefix).
-pub struct Logged {
-    pub child: Child,
-    pub log: Receiver<String>,
-    pub lines: Vec<String>,
-}
-
-impl Logged {
-    fn spawn(mut cmd: std::process::Command, name: &'static str) -> Logged {
-        let mut child = cmd.stderr(Stdio::piped()).spawn().unwrap();
-        let err = BufReader::new(child.stderr.take().unwrap());
-        let (tx, rx) = channel();
-        std::thread::spawn(move || {
-            for l in err.lines().map_while(Result::ok) {
-                eprintln!("[{name}] {l}");
-                if tx.send(l).is_err() {
-                    break;
-                }
-            }
-        });
-        Logged {
-            child,
-            log: rx,
-            lines: Vec::new(),
-        }
-    }
-
-    /// The first line (from now) containing `what`, waiting up to 30 s.
-    pub fn wait_log(&mut self, what: &str) -> String {
-        let end = Instant::now() + Duration::from_secs(30);
-        loop {
-            let left = end.saturating_duration_since(Instant::now());
-            match self.log.recv_timeout(left) {
-                Ok(l) => {
-                    self.lines.push(l.clone());
-                    if l.contains(what) {
-                        return l;
-                    }
-                }
-                Err(e) => panic!("no log line with {what:?} ({e})"),
-            }
-        }
-    }
-
-    /// SIGTERM, a clean exit, and its line containing `what`.
-    pub fn stop(&mut self, what: &str) -> String {
-        kill(self.child.id(), "TERM");
-        let line = self.wait_log(what);
-        assert!(
-            self.child.wait().unwrap().success(),
-            "exit status after SIGTERM"
-        );
-        line
-    }
-}
-
 /// `key=N` in a log line.
 pub fn num(line: &str, key: &str) -> i64 {
     line.split_whitespace()
@@ -501,16 +449,13 @@ fn json_sub(
         pose_sub(bus, "json", None)
     } else {
         let mut c = bus
-            .cmd(&gpsdr_exe())
+            .cmd(gpsdr_exe())
             .args(["sub", service, "--format", "json", "--timeout-s", "300"])
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
-        super::procs::first_line_containing(
-            &mut BufReader::new(c.stderr.take().unwrap()),
-            "waiting on",
-        );
+        wait_for_line(c.stderr.take().unwrap(), "waiting on");
         c
     };
     let out = BufReader::new(sub.stdout.take().unwrap());
@@ -555,7 +500,7 @@ pub fn run_drive(
     let all = epochs(&drive);
 
     // gpsdrd, its default live merge; poses and status subscribed first.
-    let cfg = bus.gpsdrd_config(&drive);
+    let cfg = gpsdrd_config(&bus, &drive);
     // The poses as they come (the CAN replay's lag), and all of them kept by the thread.
     let (pose_tx, pose_rx) = channel::<PoseRec>();
     let (mut pose_sub, pose_lines) = json_sub(&bus, "fusion/pose", move |l| {
@@ -565,7 +510,7 @@ pub fn run_drive(
     let mut reaper = Reaper(vec![pose_sub.id(), status_sub.id()]);
     let mut cmd = bus.cmd(Path::new(env!("CARGO_BIN_EXE_gpsdrd")));
     cmd.arg("--config").arg(&cfg);
-    let mut daemon = Logged::spawn(cmd, "gpsdrd");
+    let daemon = Proc::spawn("gpsdrd", &mut cmd).waiting(LOG_WAIT);
     reaper.0.push(daemon.child.id());
     daemon.wait_log("gpsdrd started");
 
@@ -645,7 +590,7 @@ pub fn run_drive(
     .unwrap();
     let mut cmd = bus.cmd(&gps_exe);
     cmd.arg("--config").arg(&gps_cfg);
-    let mut gps = Logged::spawn(cmd, "gpsdr-gps");
+    let gps = Proc::spawn("gpsdr-gps", &mut cmd).waiting(LOG_WAIT);
     reaper.0.push(gps.child.id());
     gps.wait_log("device opened");
 
@@ -695,10 +640,10 @@ pub fn run_drive(
         assert!(Instant::now() < end, "the CAN replay did not end");
         std::thread::sleep(Duration::from_millis(50));
     };
-    let gps_exit = gps.stop("exit: ");
-    let daemon_exit = daemon.stop("exit on");
-    kill(pose_sub.id(), "TERM");
-    kill(status_sub.id(), "TERM");
+    let gps_exit = gps.terminate("exit: ");
+    let daemon_exit = daemon.terminate("exit on");
+    signal(pose_sub.id(), "TERM");
+    signal(status_sub.id(), "TERM");
     let _ = pose_sub.wait();
     let _ = status_sub.wait();
     let poses: Vec<PoseRec> = pose_lines

@@ -15,7 +15,7 @@ use gpsdr_ipc_types::GyroSampleV1;
 use gpsdr_replay::ReplayOptions;
 
 pub fn rav4() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/rav4/drive")
+    gpsdr_test_support::data("rav4/drive")
 }
 
 /// `gpsdr replay` on `dir` with no software outage: its poses and the yaw LSB it found.

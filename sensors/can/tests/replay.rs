@@ -10,116 +10,82 @@
 mod common;
 
 use std::path::PathBuf;
-use std::process::{Child, Command};
-use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
 
-use common::{data, field};
+use common::{csv_rows, ns};
 use gpsdr_ipc_types::gyro::gyro_valid;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
 use gpsdr_ipc_types::wheel::{gear, wheel_valid};
-use gpsdr_ipc_types::{Bus, BusConfig, GyroSampleV1, WheelSampleV1};
+use gpsdr_ipc_types::{Bus, GyroSampleV1, TopicSubscriber, WheelSampleV1};
+use gpsdr_test_support::{Proc, TestBus, data, num};
 
 const WAIT: Duration = Duration::from_secs(60);
 /// About 5 s of the drive.
 const SLICE_LINES: usize = 12_000;
 
-/// `secs.micros` to ns.
-fn ns(s: &str) -> i64 {
-    let (a, b) = s.split_once('.').unwrap();
-    (a.parse::<i64>().unwrap() * 1_000_000 + format!("{b:0<6}").parse::<i64>().unwrap()) * 1000
-}
-
+/// One test's bus, the slice of the log, and the config naming the RAV4 mapping.
 struct Env {
-    bus: BusConfig,
-    dir: PathBuf,
-    prefix: String,
+    bus: TestBus,
+    slice: PathBuf,
+    cfg: PathBuf,
+    lines: Vec<String>,
 }
 
 impl Env {
     fn new(test: &str) -> Env {
-        let id = std::process::id();
-        let dir = std::env::temp_dir().join(format!("gpsdr-canreplay-{id}-{test}"));
-        std::fs::create_dir_all(&dir).unwrap();
-        let prefix = format!("gpsdrr{id}{test}_");
-        Env {
-            bus: BusConfig {
-                prefix: Some(prefix.clone()),
-                root: Some(dir.join("iox2").display().to_string()),
-            },
-            dir,
-            prefix,
-        }
-    }
-
-    /// The slice of the log, and the config naming the RAV4 mapping.
-    fn inputs(&self) -> (PathBuf, PathBuf, Vec<String>) {
+        let bus = TestBus::new(test);
         let log = std::fs::read_to_string(data("rav4/raw_can.candump.log")).unwrap();
         let lines: Vec<String> = log.lines().take(SLICE_LINES).map(str::to_owned).collect();
-        let slice = self.dir.join("slice.log");
-        std::fs::write(&slice, lines.join("\n") + "\n").unwrap();
-        let cfg = self.dir.join("can.toml");
-        std::fs::write(
-            &cfg,
-            format!(
+        let slice = bus.write("slice.log", &(lines.join("\n") + "\n"));
+        let cfg = bus.write(
+            "can.toml",
+            &format!(
                 "[can]\nmapping = {:?}\n",
                 data("rav4/drive/mapping.toml").display().to_string()
             ),
-        )
-        .unwrap();
-        (slice, cfg, lines)
-    }
-
-    fn spawn(&self, args: &[&str]) -> (Child, Receiver<String>) {
-        let p = common::spawn(&self.bus, args);
-        (p.child, p.log)
-    }
-}
-
-impl Drop for Env {
-    fn drop(&mut self) {
-        std::fs::remove_dir_all(&self.dir).ok();
-        for e in std::fs::read_dir("/dev/shm")
-            .into_iter()
-            .flatten()
-            .flatten()
-        {
-            if e.file_name().to_string_lossy().starts_with(&self.prefix) {
-                std::fs::remove_file(e.path()).ok();
-            }
+        );
+        Env {
+            bus,
+            slice,
+            cfg,
+            lines,
         }
     }
-}
 
-/// Waits for the process to end by itself; its exit line.
-fn finish(mut child: Child, log: &Receiver<String>) -> String {
-    let end = Instant::now() + WAIT;
-    let exit = loop {
-        match log.recv_timeout(end.saturating_duration_since(Instant::now())) {
-            Ok(l) if l.contains("replay exit") => break l,
-            Ok(_) => {}
-            Err(e) => panic!("no exit line ({e})"),
-        }
-    };
-    assert!(child.wait().unwrap().success(), "gpsdr-can failed");
-    exit
-}
+    /// This process's subscribers to the gyro and the wheel samples (before the replay
+    /// starts, so none is missed).
+    fn subscribe(
+        &self,
+    ) -> (
+        Bus,
+        TopicSubscriber<GyroSampleV1>,
+        TopicSubscriber<WheelSampleV1>,
+    ) {
+        let bus = Bus::open("can-test-sub", &self.bus.bus_config()).unwrap();
+        let gyro = bus.subscriber(CAN_GYRO).unwrap();
+        let wheel = bus.subscriber(CAN_WHEEL).unwrap();
+        (bus, gyro, wheel)
+    }
 
-/// CSV rows (after the header) with t_boot_s in [t0, t1] ns.
-fn csv_rows(rel: &str, t0: i64, t1: i64) -> Vec<Vec<String>> {
-    std::fs::read_to_string(data(rel))
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(str::to_owned).collect::<Vec<_>>())
-        .filter(|r| (t0..=t1).contains(&ns(&r[0])))
-        .collect()
+    /// `gpsdr-can --replay SLICE --speed SPEED EXTRA...`.
+    fn replay(&self, speed: &str, extra: &[&str]) -> Proc {
+        let mut args = vec![
+            "--config",
+            self.cfg.to_str().unwrap(),
+            "--replay",
+            self.slice.to_str().unwrap(),
+            "--speed",
+            speed,
+        ];
+        args.extend_from_slice(extra);
+        common::spawn(&self.bus, &args).waiting(WAIT)
+    }
 }
 
 #[test]
 fn a_candump_log_replays_to_the_datasets_samples_with_one_sequence() {
     let env = Env::new("rav4");
-    let (slice, cfg, lines) = env.inputs();
+    let lines = &env.lines;
     let stamp = |l: &str| ns(l.split(['(', ')']).nth(1).unwrap());
     let (t0, t1) = (stamp(&lines[0]), stamp(lines.last().unwrap()));
     let yaw_rows = csv_rows("rav4/can_0x024_kinematics_decoded.csv", t0, t1);
@@ -129,41 +95,15 @@ fn a_candump_log_replays_to_the_datasets_samples_with_one_sequence() {
         "slice too short"
     );
 
-    let bus = Bus::open("can-test-sub", &env.bus).unwrap();
-    let gyro_sub = bus.subscriber(CAN_GYRO).unwrap();
-    let wheel_sub = bus.subscriber(CAN_WHEEL).unwrap();
-    let (child, log) = env.spawn(&[
-        "--config",
-        cfg.to_str().unwrap(),
-        "--replay",
-        slice.to_str().unwrap(),
-        "--speed",
-        "2",
-    ]);
-    let mut gyro: Vec<GyroSampleV1> = Vec::new();
-    let mut wheel: Vec<WheelSampleV1> = Vec::new();
-    let end = Instant::now() + WAIT;
-    while gyro.len() < yaw_rows.len() || wheel.len() < wheel_rows.len() {
-        assert!(
-            Instant::now() < end,
-            "{} gyro, {} wheel",
-            gyro.len(),
-            wheel.len()
-        );
-        let mut any = false;
-        while let Some(g) = gyro_sub.receive().unwrap() {
-            gyro.push(g);
-            any = true;
-        }
-        while let Some(w) = wheel_sub.receive().unwrap() {
-            wheel.push(w);
-            any = true;
-        }
-        if !any {
-            std::thread::sleep(Duration::from_millis(1));
-        }
-    }
-    let exit = finish(child, &log);
+    let (_bus, gyro_sub, wheel_sub) = env.subscribe();
+    let can = env.replay("2", &[]);
+    let (gyro, wheel) = common::receive_samples(
+        &gyro_sub,
+        &wheel_sub,
+        (yaw_rows.len(), wheel_rows.len()),
+        WAIT,
+    );
+    let exit = can.finish("replay exit");
     assert!(
         gyro_sub.receive().unwrap().is_none(),
         "one gyro sample per 0x024 frame"
@@ -172,14 +112,14 @@ fn a_candump_log_replays_to_the_datasets_samples_with_one_sequence() {
         wheel_sub.receive().unwrap().is_none(),
         "one wheel sample per 0x0AA frame"
     );
-    assert_eq!(field(&exit, "frames"), SLICE_LINES as u64, "{exit}");
+    assert_eq!(num(&exit, "frames"), SLICE_LINES as u64, "{exit}");
     assert_eq!(
-        field(&exit, "other_iface"),
+        num(&exit, "other_iface"),
         0,
         "all interfaces by default: {exit}"
     );
-    assert_eq!(field(&exit, "gyro"), yaw_rows.len() as u64, "{exit}");
-    assert_eq!(field(&exit, "wheel"), wheel_rows.len() as u64, "{exit}");
+    assert_eq!(num(&exit, "gyro"), yaw_rows.len() as u64, "{exit}");
+    assert_eq!(num(&exit, "wheel"), wheel_rows.len() as u64, "{exit}");
 
     for (k, (g, row)) in gyro.iter().zip(&yaw_rows).enumerate() {
         assert_eq!(g.valid_mask, gyro_valid::YAW_RATE);
@@ -220,7 +160,7 @@ fn a_candump_log_replays_to_the_datasets_samples_with_one_sequence() {
         all.windows(2).all(|w| w[0].1 <= w[1].1),
         "numbered in receive order"
     );
-    assert_eq!(field(&exit, "next_seq"), all.len() as u64, "{exit}");
+    assert_eq!(num(&exit, "next_seq"), all.len() as u64, "{exit}");
     // Twice real time, not faster.
     let (a, b) = (&gyro[0].header, &gyro.last().unwrap().header);
     let (data_ns, wall_ns) = (
@@ -236,63 +176,38 @@ fn a_candump_log_replays_to_the_datasets_samples_with_one_sequence() {
 #[test]
 fn replay_iface_reads_only_the_interfaces_named() {
     let env = Env::new("iface");
-    let (slice, cfg, lines) = env.inputs();
     let on = |i: &str| {
-        lines
+        env.lines
             .iter()
             .filter(|l| l.split_whitespace().nth(1) == Some(i))
             .count() as u64
     };
-    let bus = Bus::open("can-test-sub", &env.bus).unwrap();
-    let _gyro_sub = bus.subscriber(CAN_GYRO).unwrap();
-    let _wheel_sub = bus.subscriber(CAN_WHEEL).unwrap();
-    let (child, log) = env.spawn(&[
-        "--config",
-        cfg.to_str().unwrap(),
-        "--replay",
-        slice.to_str().unwrap(),
-        "--speed",
-        "0",
-        "--replay-iface",
-        "can1,can128",
-    ]);
-    let exit = finish(child, &log);
-    assert_eq!(field(&exit, "frames"), on("can1") + on("can128"), "{exit}");
+    let _subs = env.subscribe();
+    let exit = env
+        .replay("0", &["--replay-iface", "can1,can128"])
+        .finish("replay exit");
+    assert_eq!(num(&exit, "frames"), on("can1") + on("can128"), "{exit}");
     assert_eq!(
-        field(&exit, "other_iface"),
+        num(&exit, "other_iface"),
         on("can0") + on("can129"),
         "{exit}"
     );
     assert!(on("can0") > 0 && on("can1") > 0, "the slice has both");
     // The mapped messages are on can0.
-    assert_eq!(field(&exit, "gyro") + field(&exit, "wheel"), 0, "{exit}");
+    assert_eq!(num(&exit, "gyro") + num(&exit, "wheel"), 0, "{exit}");
 }
 
 #[test]
 fn sigterm_ends_a_replay_cleanly() {
     let env = Env::new("term");
-    let (slice, cfg, _) = env.inputs();
-    let bus = Bus::open("can-test-sub", &env.bus).unwrap();
-    let gyro_sub = bus.subscriber(CAN_GYRO).unwrap();
-    let _wheel_sub = bus.subscriber(CAN_WHEEL).unwrap();
-    let (child, log) = env.spawn(&[
-        "--config",
-        cfg.to_str().unwrap(),
-        "--replay",
-        slice.to_str().unwrap(),
-        "--speed",
-        "1",
-    ]);
+    let (_bus, gyro_sub, _wheel_sub) = env.subscribe();
+    let can = env.replay("1", &[]);
     let end = Instant::now() + WAIT;
     while gyro_sub.receive().unwrap().is_none() {
         assert!(Instant::now() < end, "no gyro sample");
         std::thread::sleep(Duration::from_millis(5));
     }
-    Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    let exit = finish(child, &log);
+    let exit = can.terminate("replay exit");
     assert!(exit.contains("(stopped)"), "{exit}");
-    assert!(field(&exit, "frames") < SLICE_LINES as u64, "{exit}");
+    assert!(num(&exit, "frames") < SLICE_LINES as u64, "{exit}");
 }

@@ -14,10 +14,10 @@ use std::os::unix::net::UnixDatagram;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use common::{data, field};
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::services::CAN_GYRO;
-use gpsdr_ipc_types::{Bus, BusConfig, GyroSampleV1};
+use gpsdr_ipc_types::{Bus, GyroSampleV1};
+use gpsdr_test_support::{TestBus, data, num};
 
 /// The first `n` 0x024 (KINEMATICS, yaw rate) frames on the RAV4 log's can0: their data.
 fn yaw_frames(n: usize) -> Vec<[u8; 8]> {
@@ -51,14 +51,9 @@ fn can_frame(id: u32, data: &[u8; 8]) -> [u8; 16] {
 
 #[test]
 fn frames_on_a_unix_socket_are_decoded_with_kernel_receive_stamps() {
-    let id = std::process::id();
-    let dir = std::env::temp_dir().join(format!("gpsdr-canunix-{id}"));
-    std::fs::create_dir_all(&dir).unwrap();
-    let prefix = format!("gpsdru{id}_");
-    let bus_cfg = BusConfig {
-        prefix: Some(prefix.clone()),
-        root: Some(dir.join("iox2").display().to_string()),
-    };
+    let env = TestBus::new("canunix");
+    let dir = &env.dir;
+    let bus_cfg = env.bus_config();
     let sock: PathBuf = dir.join("can.sock");
     let cfg = dir.join("can.toml");
     std::fs::write(
@@ -72,7 +67,7 @@ fn frames_on_a_unix_socket_are_decoded_with_kernel_receive_stamps() {
     .unwrap();
     let bus = Bus::open("can-unix-test", &bus_cfg).unwrap();
     let gyro_sub = bus.subscriber(CAN_GYRO).unwrap();
-    let mut p = common::spawn(&bus_cfg, &["--config", cfg.to_str().unwrap()]);
+    let p = common::spawn(&env, &["--config", cfg.to_str().unwrap()]);
     p.wait_log("listening on");
 
     let frames = yaw_frames(50);
@@ -97,12 +92,7 @@ fn frames_on_a_unix_socket_are_decoded_with_kernel_receive_stamps() {
             std::thread::sleep(Duration::from_micros(200));
         }
     }
-    std::process::Command::new("kill")
-        .args(["-TERM", &p.child.id().to_string()])
-        .status()
-        .unwrap();
-    let exit = p.wait_log("exit:");
-    assert!(p.child.wait().unwrap().success());
+    let exit = p.terminate("exit:");
 
     // The dataset's own decoding of the same frames (its first 50 0x024 rows).
     let csv = std::fs::read_to_string(data("rav4/can_0x024_kinematics_decoded.csv")).unwrap();
@@ -123,20 +113,9 @@ fn frames_on_a_unix_socket_are_decoded_with_kernel_receive_stamps() {
         assert_eq!(format!("{:.3}", g.yaw_rate_ccw_dps), want[k], "frame {k}");
     }
     println!("50 frames: kernel stamp at most {worst_us:.0} us after the send began; {exit}");
-    assert_eq!(field(&exit, "frames"), 50, "{exit}");
-    assert_eq!(field(&exit, "other_datagrams"), 1, "{exit}");
-    assert_eq!(field(&exit, "gyro"), 50, "{exit}");
-    assert_eq!(field(&exit, "stamps_kernel"), 50, "{exit}");
-    assert_eq!(field(&exit, "read_errors"), 0, "{exit}");
-
-    std::fs::remove_dir_all(&dir).ok();
-    for e in std::fs::read_dir("/dev/shm")
-        .into_iter()
-        .flatten()
-        .flatten()
-    {
-        if e.file_name().to_string_lossy().starts_with(&prefix) {
-            std::fs::remove_file(e.path()).ok();
-        }
-    }
+    assert_eq!(num(&exit, "frames"), 50, "{exit}");
+    assert_eq!(num(&exit, "other_datagrams"), 1, "{exit}");
+    assert_eq!(num(&exit, "gyro"), 50, "{exit}");
+    assert_eq!(num(&exit, "stamps_kernel"), 50, "{exit}");
+    assert_eq!(num(&exit, "read_errors"), 0, "{exit}");
 }

@@ -21,14 +21,15 @@ use std::sync::mpsc::channel;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use common::{Proc, WAIT, bin, data, field};
+use common::{WAIT, bin, spawn};
 use gpsdr_decode::candump::CandumpReader;
 use gpsdr_decode::drive_folder::DEFAULT_MAX_PULSES_PER_S;
 use gpsdr_ipc_types::gyro::gyro_valid;
 use gpsdr_ipc_types::pose::pose_flags;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL, FUSION_POSE, FUSION_STATUS};
 use gpsdr_ipc_types::wheel::wheel_valid;
-use gpsdr_ipc_types::{Bus, BusConfig, GyroSampleV1, PoseV1, StatusV1, WheelSampleV1};
+use gpsdr_ipc_types::{Bus, GyroSampleV1, PoseV1, StatusV1, WheelSampleV1};
+use gpsdr_test_support::{Proc, TestBus, built_exe, data, num};
 use gpsdr_vcan_tests::vcan_or_skip;
 use socketcan::{CanFrame, CanSocket, EmbeddedFrame, Socket, StandardId};
 
@@ -145,23 +146,6 @@ fn play(tx: &CanSocket, frames: &[Frame], speed: f64) -> u64 {
     n
 }
 
-/// gpsdrd: beside gpsdr-can (`cargo nextest run --workspace`), else in the build's
-/// target directory (tests/run's VM: the archive holds only gpsdr-can's binaries, and
-/// the guest sees the host's tree at its own path).
-fn gpsdrd_exe() -> PathBuf {
-    let beside = bin().parent().unwrap().join("gpsdrd");
-    let target = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/debug/gpsdrd");
-    [beside, target.clone()]
-        .into_iter()
-        .find(|p| p.is_file())
-        .unwrap_or_else(|| {
-            panic!(
-                "gpsdrd is neither beside gpsdr-can nor at {}: cargo build -p gpsdr-daemon",
-                target.display()
-            )
-        })
-}
-
 /// What this test's subscriber saw.
 #[derive(Default)]
 struct Seen {
@@ -174,7 +158,7 @@ struct Seen {
 /// One fault run: gpsdr-can on vcan0, optionally gpsdrd, and a subscriber thread.
 struct Rig {
     name: &'static str,
-    tmp: PathBuf,
+    bus: TestBus,
     can: Proc,
     daemon: Option<Proc>,
     stop: Arc<AtomicBool>,
@@ -190,13 +174,8 @@ struct Run {
 
 impl Rig {
     fn start(name: &'static str, mapping: &Path, daemon_core: Option<&str>) -> Rig {
-        let id = std::process::id();
-        let tmp = std::env::temp_dir().join(format!("gpsdr-faults-{name}-{id}"));
-        std::fs::create_dir_all(&tmp).unwrap();
-        let bus = BusConfig {
-            prefix: Some(format!("gpsdrf{id}{}_", &name[..4])),
-            root: Some(format!("{}/iox2/", tmp.display())),
-        };
+        let test_bus = TestBus::new(name);
+        let bus = test_bus.bus_config();
         // The subscriber first (start order does not matter; nothing is missed).
         let stop = Arc::new(AtomicBool::new(false));
         let (ready_tx, ready_rx) = channel();
@@ -244,44 +223,36 @@ impl Rig {
         };
         ready_rx.recv_timeout(WAIT).expect("subscriber ready");
         let daemon = daemon_core.map(|core| {
-            let cfg = tmp.join("gpsdrd.toml");
-            std::fs::write(
-                &cfg,
-                format!(
+            let cfg = test_bus.write(
+                "gpsdrd.toml",
+                &format!(
                     "[vehicle]\nid = \"{name}\"\nmapping = {:?}\n[core]\n{core}\n\
                      [calibration]\npath = \"\"\n[status]\ninterval_ms = 200\n",
                     mapping.display().to_string()
                 ),
-            )
-            .unwrap();
+            );
             let d = Proc::spawn(
                 "gpsdrd",
-                &bus,
-                &gpsdrd_exe(),
-                &["--config", cfg.to_str().unwrap()],
+                test_bus
+                    .cmd(built_exe(&bin(), "gpsdrd"))
+                    .arg("--config")
+                    .arg(&cfg),
             );
             d.wait_log("gpsdrd started");
             d
         });
-        let cfg = tmp.join("can.toml");
-        std::fs::write(
-            &cfg,
-            format!(
+        let cfg = test_bus.write(
+            "can.toml",
+            &format!(
                 "[can]\ninterface = \"vcan0\"\nmapping = {:?}\n[status]\ninterval_s = 0\n",
                 mapping.display().to_string()
             ),
-        )
-        .unwrap();
-        let can = Proc::spawn(
-            "gpsdr-can",
-            &bus,
-            &bin(),
-            &["--config", cfg.to_str().unwrap()],
         );
+        let can = spawn(&test_bus, &["--config", cfg.to_str().unwrap()]);
         can.wait_log("listening on vcan0");
         Rig {
             name,
-            tmp,
+            bus: test_bus,
             can,
             daemon,
             stop,
@@ -301,7 +272,7 @@ impl Rig {
         if let Some(d) = &daemon_exit {
             eprintln!("FIGURES {}: gpsdrd {d}", self.name);
         }
-        std::fs::remove_dir_all(&self.tmp).ok();
+        drop(self.bus);
         Run {
             seen,
             can_exit,
@@ -311,7 +282,35 @@ impl Rig {
 }
 
 fn f(line: &str, key: &str) -> u64 {
-    field(line, key)
+    num(line, key)
+}
+
+impl Run {
+    /// gpsdr-can's exit line, gpsdrd's, and the poses.
+    fn parts(&self) -> (&String, &String, &Vec<PoseV1>) {
+        (
+            &self.can_exit,
+            self.daemon_exit.as_ref().unwrap(),
+            &self.seen.poses,
+        )
+    }
+}
+
+/// `frames` played at their pace through gpsdr-can and gpsdrd (`core`), the poses
+/// checked ([`check_poses`]): the run and the frames written.
+fn run_with_daemon(
+    tx: &CanSocket,
+    name: &str,
+    tag: &'static str,
+    mapping: &Path,
+    core: &str,
+    frames: &[Frame],
+) -> (Run, u64) {
+    let rig = Rig::start(tag, mapping, Some(core));
+    let written = play(tx, frames, 1.0);
+    let run = rig.finish();
+    check_poses(name, &run);
+    (run, written)
 }
 
 /// Asserts the daemon's counts against the poses this test received, and that no pose
@@ -554,13 +553,8 @@ fn vcan_fault_half_second_burst_loss_is_counted_bridged_and_flagged() {
         .cloned()
         .collect();
     let sent_yaw = frames.iter().filter(|f| f.id == YAW).count() as u64;
-    let rig = Rig::start("burstloss", &toyota(), Some(TOYOTA_CORE));
-    let written = play(&tx, &frames, 1.0);
-    let run = rig.finish();
-    let e = &run.can_exit;
-    let d = run.daemon_exit.as_ref().unwrap();
-    check_poses(name, &run);
-    let poses = &run.seen.poses;
+    let (run, written) = run_with_daemon(&tx, name, "burstloss", &toyota(), TOYOTA_CORE, &frames);
+    let (e, d, poses) = run.parts();
     // The pose gap: the longest interval between poses.
     let (k_gap, gap_s) = poses
         .windows(2)
@@ -678,13 +672,8 @@ fn vcan_fault_gyro_spike_is_published_then_dropped_and_counted_by_the_core() {
     }
     let top = 1023.0 * 0.244 - 125.0;
     let n_yaw = frames.iter().filter(|f| f.id == YAW).count() as u64;
-    let rig = Rig::start("gyrospike", &toyota(), Some(TOYOTA_CORE));
-    let written = play(&tx, &frames, 1.0);
-    let run = rig.finish();
-    let e = &run.can_exit;
-    let d = run.daemon_exit.as_ref().unwrap();
-    check_poses(name, &run);
-    let poses = &run.seen.poses;
+    let (run, written) = run_with_daemon(&tx, name, "gyrospike", &toyota(), TOYOTA_CORE, &frames);
+    let (e, d, poses) = run.parts();
     let over_100 = poses.iter().filter(|p| p.yaw_rate_ccw_dps > 100.0).count();
     // A dropped sample's pose is the state at the previous sample: the same time.
     let repeats: Vec<usize> = (1..poses.len())
@@ -791,13 +780,9 @@ fn vcan_fault_frozen_toyota_signals_are_not_detectable_and_do_not_stop_the_pose(
     }
     let n_yaw = frames.iter().filter(|f| f.id == YAW).count() as u64;
     let n_wheel = frames.iter().filter(|f| f.id == WHEELS).count() as u64;
-    let rig = Rig::start("frozentoyota", &toyota(), Some(TOYOTA_CORE));
-    let written = play(&tx, &frames, 1.0);
-    let run = rig.finish();
-    let e = &run.can_exit;
-    let d = run.daemon_exit.as_ref().unwrap();
-    check_poses(name, &run);
-    let poses = &run.seen.poses;
+    let (run, written) =
+        run_with_daemon(&tx, name, "frozentoyota", &toyota(), TOYOTA_CORE, &frames);
+    let (e, d, poses) = run.parts();
     let flags_any = poses.iter().fold(0, |a, p| a | p.flags);
     eprintln!(
         "FIGURES {name}: wheel speeds and yaw rate frozen over [{t0}, {t1}) s; gpsdr-can: gyro {} \
@@ -880,13 +865,8 @@ fn vcan_fault_stuck_alive_counter_drops_the_gyro_and_the_pose_goes_on() {
     let n_yaw = frames.iter().filter(|f| f.id == ESP12).count() as u64;
     let n_wheel = frames.iter().filter(|f| f.id == WHL_PUL11).count() as u64;
     let core = format!("metres_per_pulse = {METRES_PER_PULSE}");
-    let rig = Rig::start("stuckcounter", &hyundai(), Some(&core));
-    let written = play(&tx, &frames, 1.0);
-    let run = rig.finish();
-    let e = &run.can_exit;
-    let d = run.daemon_exit.as_ref().unwrap();
-    check_poses(name, &run);
-    let poses = &run.seen.poses;
+    let (run, written) = run_with_daemon(&tx, name, "stuckcounter", &hyundai(), &core, &frames);
+    let (e, d, poses) = run.parts();
     let silent: Vec<&PoseV1> = poses
         .iter()
         .filter(|p| p.flags & pose_flags::GYRO_SILENT != 0)
@@ -990,13 +970,8 @@ fn vcan_fault_pulse_counter_wraps_and_resets_lose_at_most_a_frame_each() {
         .filter(|&k| k > 0 && k != r1 && k != r2 && counter(k) % 256 < counter(k - 1) % 256)
         .count();
     let core = format!("metres_per_pulse = {METRES_PER_PULSE}");
-    let rig = Rig::start("pulsewrap", &hyundai(), Some(&core));
-    let written = play(&tx, &frames, 1.0);
-    let run = rig.finish();
-    let e = &run.can_exit;
-    let d = run.daemon_exit.as_ref().unwrap();
-    check_poses(name, &run);
-    let poses = &run.seen.poses;
+    let (run, written) = run_with_daemon(&tx, name, "pulsewrap", &hyundai(), &core, &frames);
+    let (e, d, poses) = run.parts();
     let st = run.seen.status.expect("a status");
     // A VM stall of the writer can leave an interval between two wheel frames so long
     // that 8-bit counters could have wrapped unseen (2,000 pulses/s at most: 128 ms); the

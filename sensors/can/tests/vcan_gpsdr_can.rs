@@ -11,33 +11,18 @@ use std::io::{BufReader, Write};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use common::{WAIT, data, field, spawn};
+use common::{WAIT, csv_rows, ns, receive_samples, spawn};
 use gpsdr_decode::candump::CandumpReader;
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gyro::gyro_valid;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
 use gpsdr_ipc_types::wheel::{gear, wheel_valid};
-use gpsdr_ipc_types::{Bus, BusConfig, Message};
+use gpsdr_ipc_types::{Bus, Message};
+use gpsdr_test_support::{TestBus, data, num};
 use gpsdr_vcan_tests::vcan_or_skip;
 use socketcan::{CanFrame, EmbeddedFrame, Socket, StandardId};
 
 const SLICE_LINES: usize = 2500;
-
-fn us(s: &str) -> i64 {
-    let (a, b) = s.split_once('.').unwrap();
-    a.parse::<i64>().unwrap() * 1_000_000 + format!("{b:0<6}").parse::<i64>().unwrap()
-}
-
-/// CSV rows (after the header) with t_boot_s in [t0, t1] µs.
-fn csv_rows(rel: &str, t0: i64, t1: i64) -> Vec<Vec<String>> {
-    std::fs::read_to_string(data(rel))
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(str::to_owned).collect::<Vec<_>>())
-        .filter(|r| (t0..=t1).contains(&us(&r[0])))
-        .collect()
-}
 
 #[test]
 fn vcan_gpsdr_can_publishes_the_rav4_samples_and_survives_a_burst() {
@@ -47,13 +32,9 @@ fn vcan_gpsdr_can_publishes_the_rav4_samples_and_survives_a_burst() {
     ) else {
         return;
     };
-    let id = std::process::id();
-    let tmp = std::env::temp_dir().join(format!("gpsdr-cantest-{id}"));
-    std::fs::create_dir_all(&tmp).unwrap();
-    let bus_cfg = BusConfig {
-        prefix: Some(format!("gpsdrc{id}_")),
-        root: Some(format!("/tmp/gpsdr-cantest-iox-{id}/")),
-    };
+    let env = TestBus::new("cantest");
+    let tmp = &env.dir;
+    let bus_cfg = env.bus_config();
 
     // The slice: can0 lines of the first SLICE_LINES of the log.
     let log = std::fs::read_to_string(data("rav4/raw_can.candump.log")).unwrap();
@@ -80,8 +61,9 @@ fn vcan_gpsdr_can_publishes_the_rav4_samples_and_survives_a_burst() {
         }
     }
     let (t_first, n_frames) = (t_first.unwrap(), slice.len() as u64);
-    let yaw_rows = csv_rows("rav4/can_0x024_kinematics_decoded.csv", t_first, t_last);
-    let wheel_rows = csv_rows("rav4/can_wheel_speeds.csv", t_first, t_last);
+    let (t0_ns, t1_ns) = (t_first * 1000, t_last * 1000);
+    let yaw_rows = csv_rows("rav4/can_0x024_kinematics_decoded.csv", t0_ns, t1_ns);
+    let wheel_rows = csv_rows("rav4/can_wheel_speeds.csv", t0_ns, t1_ns);
     assert!(
         yaw_rows.len() > 50 && wheel_rows.len() > 50,
         "slice too short"
@@ -106,7 +88,7 @@ fn vcan_gpsdr_can_publishes_the_rav4_samples_and_survives_a_burst() {
         ),
     )
     .unwrap();
-    let d = spawn(&bus_cfg, &["--config", cfg.to_str().unwrap()]);
+    let d = spawn(&env, &["--config", cfg.to_str().unwrap()]);
     let listening = d.wait_log("listening on vcan0");
     eprintln!("{listening}");
 
@@ -115,31 +97,12 @@ fn vcan_gpsdr_can_publishes_the_rav4_samples_and_survives_a_burst() {
         .args(["-I", slice_path.to_str().unwrap(), "vcan0=can0"])
         .spawn()
         .expect("canplayer (can-utils)");
-    let mut gyro = Vec::new();
-    let mut wheel = Vec::new();
-    let end = Instant::now() + WAIT;
-    while gyro.len() < yaw_rows.len() || wheel.len() < wheel_rows.len() {
-        assert!(
-            Instant::now() < end,
-            "{} of {} gyro, {} of {} wheel samples",
-            gyro.len(),
-            yaw_rows.len(),
-            wheel.len(),
-            wheel_rows.len()
-        );
-        let mut any = false;
-        while let Some(g) = gyro_sub.receive().unwrap() {
-            gyro.push(g);
-            any = true;
-        }
-        while let Some(w) = wheel_sub.receive().unwrap() {
-            wheel.push(w);
-            any = true;
-        }
-        if !any {
-            std::thread::sleep(Duration::from_millis(1));
-        }
-    }
+    let (gyro, wheel) = receive_samples(
+        &gyro_sub,
+        &wheel_sub,
+        (yaw_rows.len(), wheel_rows.len()),
+        WAIT,
+    );
     assert!(player.wait().unwrap().success(), "canplayer failed");
     std::thread::sleep(Duration::from_millis(300));
     assert!(
@@ -217,7 +180,7 @@ fn vcan_gpsdr_can_publishes_the_rav4_samples_and_survives_a_burst() {
     // A gap between two frames' receive times is the log's gap, give or take the VM's
     // scheduling: the stamps are the kernel's, so replay pacing shows through.
     let span_ns = gyro.last().unwrap().header.t_receive_ns - gyro[0].header.t_receive_ns;
-    let log_span_ns = (us(&yaw_rows.last().unwrap()[0]) - us(&yaw_rows[0][0])) * 1000;
+    let log_span_ns = ns(&yaw_rows.last().unwrap()[0]) - ns(&yaw_rows[0][0]);
     assert!(
         span_ns > log_span_ns / 2,
         "receive times span {span_ns} ns, the log {log_span_ns} ns"
@@ -253,47 +216,26 @@ fn vcan_gpsdr_can_publishes_the_rav4_samples_and_survives_a_burst() {
         }
     }
     std::thread::sleep(Duration::from_millis(500));
-    let mut child = d.child;
-    Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    let exit = loop {
-        match d.log.recv_timeout(WAIT) {
-            Ok(l) if l.contains("exit: ") => break l,
-            Ok(_) => {}
-            Err(e) => panic!("no exit summary ({e})"),
-        }
-    };
-    assert!(
-        child.wait().unwrap().success(),
-        "gpsdr-can did not exit cleanly"
-    );
-    assert_eq!(field(&exit, "kernel_drops"), 0, "{exit}");
+    let exit = d.terminate("exit: ");
+    assert_eq!(num(&exit, "kernel_drops"), 0, "{exit}");
     assert_eq!(
-        field(&exit, "frames"),
+        num(&exit, "frames"),
         mapped + burst,
         "kernel filters pass only mapped ids, and no frame is lost: {exit}"
     );
-    assert_eq!(field(&exit, "not_mapped"), 0, "{exit}");
+    assert_eq!(num(&exit, "not_mapped"), 0, "{exit}");
+    assert_eq!(num(&exit, "gyro"), yaw_rows.len() as u64 + burst, "{exit}");
+    assert_eq!(num(&exit, "wheel"), wheel_rows.len() as u64, "{exit}");
     assert_eq!(
-        field(&exit, "gyro"),
-        yaw_rows.len() as u64 + burst,
-        "{exit}"
-    );
-    assert_eq!(field(&exit, "wheel"), wheel_rows.len() as u64, "{exit}");
-    assert_eq!(
-        field(&exit, "stamps_across_step") + field(&exit, "stamps_missing"),
+        num(&exit, "stamps_across_step") + num(&exit, "stamps_missing"),
         0,
         "{exit}"
     );
     assert_eq!(
-        field(&exit, "publish_errors") + field(&exit, "read_errors"),
+        num(&exit, "publish_errors") + num(&exit, "read_errors"),
         0,
         "{exit}"
     );
-    std::fs::remove_dir_all(&tmp).ok();
-    std::fs::remove_dir_all(bus_cfg.root.as_ref().unwrap()).ok();
     let _ = std::io::stderr().flush();
 }
 

@@ -5,13 +5,13 @@
 
 mod common;
 
-use std::process::Command;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use common::{WAIT, data, spawn};
+use common::{WAIT, spawn};
 use gpsdr_decode::candump::{CandumpReader, parse_line};
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
-use gpsdr_ipc_types::{Bus, BusConfig, GyroSampleV1};
+use gpsdr_ipc_types::{Bus, GyroSampleV1};
+use gpsdr_test_support::{TestBus, data};
 use gpsdr_vcan_tests::vcan_or_skip;
 use socketcan::{CanFrame, EmbeddedFrame, Socket, StandardId};
 
@@ -49,13 +49,9 @@ fn vcan_gpsdr_can_records_the_frames_it_reads_as_candump_and_they_replay() {
     ) else {
         return;
     };
-    let id = std::process::id();
-    let tmp = std::env::temp_dir().join(format!("gpsdr-canrec-{id}"));
-    std::fs::create_dir_all(&tmp).unwrap();
-    let bus_cfg = BusConfig {
-        prefix: Some(format!("gpsdrk{id}_")),
-        root: Some(format!("/tmp/gpsdr-canrec-iox-{id}/")),
-    };
+    let env = TestBus::new("canrec");
+    let tmp = &env.dir;
+    let bus_cfg = env.bus_config();
     let mapping = data("dbc/toyota_2017_base.mapping.toml");
     let ids = gpsdr_can::load_mapping(&mapping).unwrap().ids();
     // The can0 frames of the slice; the unmapped ones must not reach the recording.
@@ -87,7 +83,7 @@ fn vcan_gpsdr_can_records_the_frames_it_reads_as_candump_and_they_replay() {
     let gyro_sub = bus.subscriber(CAN_GYRO).unwrap();
     let _wheel_sub = bus.subscriber(CAN_WHEEL).unwrap();
     let d = spawn(
-        &bus_cfg,
+        &env,
         &[
             "--config",
             cfg.to_str().unwrap(),
@@ -120,16 +116,7 @@ fn vcan_gpsdr_can_records_the_frames_it_reads_as_candump_and_they_replay() {
     }
     let rt1 = realtime_ns();
     let live = receive_gyro(&gyro_sub, yaw_frames, live);
-    Command::new("kill")
-        .args(["-TERM", &d.child.id().to_string()])
-        .status()
-        .unwrap();
-    let exit = d.wait_log("exit: ");
-    let mut child = d.child;
-    assert!(
-        child.wait().unwrap().success(),
-        "gpsdr-can did not exit cleanly: {exit}"
-    );
+    let exit = d.terminate("exit: ");
     assert!(exit.contains("record_errors=0"), "{exit}");
 
     // The recording: a clock header, then exactly the mapped frames, in order, stamped
@@ -162,7 +149,7 @@ fn vcan_gpsdr_can_records_the_frames_it_reads_as_candump_and_they_replay() {
 
     // Replayed, the recording gives the samples the live reader published.
     let p = spawn(
-        &bus_cfg,
+        &env,
         &[
             "--config",
             cfg.to_str().unwrap(),
@@ -188,6 +175,4 @@ fn vcan_gpsdr_can_records_the_frames_it_reads_as_candump_and_they_replay() {
             "gyro {k} on realtime"
         );
     }
-    std::fs::remove_dir_all(&tmp).ok();
-    std::fs::remove_dir_all(bus_cfg.root.as_ref().unwrap()).ok();
 }

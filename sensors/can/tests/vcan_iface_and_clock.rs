@@ -18,11 +18,12 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use common::{data, spawn};
+use common::spawn;
 use gpsdr_decode::candump::CandumpReader;
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::services::CAN_GYRO;
-use gpsdr_ipc_types::{Bus, BusConfig, GyroSampleV1, TopicSubscriber};
+use gpsdr_ipc_types::{Bus, GyroSampleV1, TopicSubscriber};
+use gpsdr_test_support::{TestBus, data};
 use gpsdr_vcan_tests::vcan_or_skip;
 use socketcan::{CanFrame, EmbeddedFrame, Socket, StandardId};
 
@@ -77,13 +78,9 @@ fn vcan_interface_down_and_up_and_realtime_clock_steps_leave_the_samples_going()
     ) else {
         return;
     };
-    let id = std::process::id();
-    let tmp = std::env::temp_dir().join(format!("gpsdr-canfault-{id}"));
-    std::fs::create_dir_all(&tmp).unwrap();
-    let bus_cfg = BusConfig {
-        prefix: Some(format!("gpsdrf{id}_")),
-        root: Some(format!("{}/iox2/", tmp.display())),
-    };
+    let env = TestBus::new("canfault");
+    let tmp = &env.dir;
+    let bus_cfg = env.bus_config();
     let mapping = data("dbc/toyota_2017_base.mapping.toml");
     let cfg = tmp.join("gpsdr-can.toml");
     std::fs::write(
@@ -110,7 +107,7 @@ fn vcan_interface_down_and_up_and_realtime_clock_steps_leave_the_samples_going()
 
     let bus = Bus::open("can-fault-test", &bus_cfg).unwrap();
     let sub = bus.subscriber(CAN_GYRO).unwrap();
-    let p = spawn(&bus_cfg, &["--config", cfg.to_str().unwrap()]);
+    let p = spawn(&env, &["--config", cfg.to_str().unwrap()]);
     let stop = Arc::new(AtomicBool::new(false));
     let sent_err = Arc::new(AtomicU64::new(0));
     let sender = {
@@ -207,5 +204,4 @@ fn vcan_interface_down_and_up_and_realtime_clock_steps_leave_the_samples_going()
     println!("gpsdr-can: {exit}");
     let mut child = p.child;
     let _ = child.wait();
-    let _ = std::fs::remove_dir_all(&tmp);
 }

@@ -15,7 +15,7 @@ use gpsdr_units::time::MonoTime;
 use serde_json::Value;
 
 fn data_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/nmea")
+    gpsdr_test_support::data("nmea")
 }
 
 /// gpsd's view of one epoch: its last TPV and the last SKY before the next epoch.

@@ -4,15 +4,14 @@
 //! cantools uses for Motorola signals) in a few lines of Python, quoted below. A
 //! round trip through gpsdr's own code would pass with a wrong bit order; these would not.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use gpsdr_decode::can_mapping::{CanSample, CarMapping, FrameFit, MappingError, Travel};
 use gpsdr_units::time::MonoTime;
 
+/// A file of `tests/data/dbc`.
 fn data(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data/dbc")
-        .join(rel)
+    gpsdr_test_support::data("dbc").join(rel)
 }
 
 fn load(mapping: &str, dbc: &str) -> CarMapping {

@@ -2,17 +2,10 @@
 //! `raw_can.candump.log` with the committed Toyota mapping reproduces the dataset's
 //! own decoded CSVs, row for row, to the CSVs' printed precision.
 
-use std::path::{Path, PathBuf};
-
 use gpsdr_decode::can_mapping::{CanSample, CarMapping, FrameFit, Travel};
 use gpsdr_decode::can_signal::{ByteOrder, SignalLayout};
 use gpsdr_decode::candump::CandumpReader;
-
-fn data(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data")
-        .join(rel)
-}
+use gpsdr_test_support::data;
 
 fn toyota() -> CarMapping {
     let m = CarMapping::load(

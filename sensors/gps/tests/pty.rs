@@ -9,12 +9,13 @@ use std::io::Write;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use common::{Env, epoch, field, link, num, pty_pair, receive};
+use common::{Env, epoch, link, pty_pair, receive};
 use gpsdr_decode::nmea_line::with_checksum;
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gps_fix::gps_fix_valid as v;
 use gpsdr_ipc_types::services::GPS_FIX;
 use gpsdr_ipc_types::{Bus, GpsFixV1};
+use gpsdr_test_support::{field, num};
 use serialport::{SerialPort, TTYPort};
 
 /// How late the reader may stamp a write it was not scheduled for (a loaded machine).
@@ -102,7 +103,7 @@ fn fixes_arrive_field_by_field_and_garbage_is_counted_not_fatal() {
     std::thread::sleep(Duration::from_millis(400));
     assert!(sub.receive().unwrap().is_none(), "no fix from the garbage");
 
-    let exit = d.stop();
+    let exit = d.terminate("exit: ");
     assert_eq!(num(&exit, "fixes"), 6, "{exit}");
     assert_eq!(num(&exit, "used"), 12, "{exit}");
     assert_eq!(num(&exit, "bad_checksum"), 1, "{exit}");
@@ -156,7 +157,7 @@ fn unplugged_receiver_is_reopened_and_the_stream_resumes() {
     for (i, f) in fixes.iter().enumerate() {
         check_fix(f, 3 + i as u32, 3 + i as u64, w[i]);
     }
-    let exit = d.stop();
+    let exit = d.terminate("exit: ");
     assert_eq!(num(&exit, "fixes"), 6, "{exit}");
     assert_eq!(num(&exit, "opens"), 2, "{exit}");
     assert_eq!(num(&exit, "partial_lines_dropped"), 1, "{exit}");
@@ -219,7 +220,7 @@ fn auto_baud_finds_the_receivers_rate_and_counts_the_wrong_rates_garbage() {
     assert!(fixes.windows(2).all(|w| w[0].utc_ns < w[1].utc_ns));
     done.store(true, Ordering::Relaxed);
     let master = writer.join().unwrap();
-    let exit = d.stop();
+    let exit = d.terminate("exit: ");
     assert_eq!(field(&exit, "baud"), "38400", "{exit}");
     // 4800 and 9600 were tried first, and gave nothing but garbage.
     assert!(num(&exit, "baud_switches") >= 2, "{exit}");

@@ -10,10 +10,11 @@ use std::io::Write;
 use std::path::Path;
 use std::time::Duration;
 
-use common::{Env, link, num, pty_pair, receive};
+use common::{Env, link, pty_pair, receive};
 use gpsdr_decode::nmea_line::with_checksum;
 use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::services::GPS_FIX;
+use gpsdr_test_support::num;
 use serialport::SerialPort;
 
 /// A small deterministic generator (xorshift), so the damage is the same every run.
@@ -100,7 +101,7 @@ fn damaged_lines_at_stated_rates_are_counted_and_whole_epochs_all_give_fixes() {
     while let Some(f) = sub.receive().unwrap() {
         fixes.push(f);
     }
-    let exit = d.stop();
+    let exit = d.terminate("exit: ");
     println!(
         "{epochs} epochs, {} sentences: {bad_sum} wrong checksums, {cut} cut off, {noise} noise bursts; \
          {whole} epochs whole, {} fixes published; gpsdr-gps counted: {exit}",

@@ -15,17 +15,18 @@ use std::io::{BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
-use common::{Env, epoch, link, num, pty_pair, receive};
+use common::{Env, epoch, link, pty_pair, receive};
 use gpsdr_decode::gps_epoch::EpochConfig;
 use gpsdr_decode::gps_log::GpsLogFixes;
 use gpsdr_decode::tnmea::TnmeaReader;
 use gpsdr_ipc_types::services::GPS_FIX;
 use gpsdr_ipc_types::{Bus, GpsFixV1};
+use gpsdr_test_support::num;
 use gpsdr_units::time::Span;
 use serialport::SerialPort;
 
 fn rav4_gps() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/rav4/drive/gps.tnmea")
+    gpsdr_test_support::data("rav4/drive/gps.tnmea")
 }
 
 fn realtime_ns() -> i64 {
@@ -141,7 +142,7 @@ fn a_recording_is_what_the_receiver_sent_on_realtime_and_replays_to_the_same_fix
         windows.push((t0, realtime_ns()));
     }
     let live = receive(&sub, 4);
-    let exit = d.stop();
+    let exit = d.terminate("exit: ");
     assert_eq!(num(&exit, "fixes"), 4, "{exit}");
     assert_eq!(num(&exit, "record_errors"), 0, "{exit}");
 
@@ -191,7 +192,7 @@ fn sigterm_ends_a_replay_cleanly() {
     let log = rav4_gps();
     let d = env.spawn(&["--replay", log.to_str().unwrap(), "--speed", "1"]);
     receive(&sub, 2);
-    let exit = d.stop_with("replay exit");
+    let exit = d.terminate("replay exit");
     assert!(exit.contains("(stopped)"), "{exit}");
     assert!(num(&exit, "fixes") < 60, "{exit}");
     let (alive, dead) = env.nodes();

@@ -18,6 +18,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use gpsdr_test_support::{TestBus, data, runs_or_skips, workspace_exes};
+
 const GPSDR_UID: u32 = 64_550;
 const OTHER_UID: u32 = 64_551;
 const NMEA_GID: u32 = 64_552;
@@ -29,10 +31,6 @@ const SERVICES: [&str; 5] = [
     "fusion/status",
 ];
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
 fn is_root() -> bool {
     Command::new("id")
         .arg("-u")
@@ -41,71 +39,48 @@ fn is_root() -> bool {
 }
 
 fn may_run(test: &str) -> bool {
-    if is_root() && Command::new("setpriv").arg("--version").output().is_ok() {
-        return true;
-    }
-    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
-    assert!(
-        !ci,
-        "{test}: needs root and setpriv to switch uids, under CI=true"
-    );
-    eprintln!("IDENTITY-SKIP {test}: not root (or no setpriv): uids cannot be switched");
-    false
+    let ok = is_root() && Command::new("setpriv").arg("--version").output().is_ok();
+    runs_or_skips(
+        ok,
+        "IDENTITY-SKIP",
+        test,
+        "not root (or no setpriv): uids cannot be switched",
+    )
 }
 
 /// gpsdrd and gpsdr, built if needed; copied where every uid may run them.
 fn binaries(dir: &Path) -> (PathBuf, PathBuf) {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let st = Command::new(cargo)
-        .args([
-            "build",
-            "-q",
-            "-p",
-            "gpsdr-daemon",
-            "--bin",
-            "gpsdrd",
-            "-p",
-            "gpsdr-cli",
-            "--bin",
-            "gpsdr",
-        ])
-        .current_dir(repo())
-        .status()
-        .unwrap();
-    assert!(st.success(), "building gpsdrd and gpsdr");
-    let exe = std::env::current_exe().unwrap();
-    let debug = exe.parent().unwrap().parent().unwrap().to_path_buf();
+    let built = workspace_exes(&[("gpsdr-daemon", "gpsdrd"), ("gpsdr-cli", "gpsdr")]);
     let bin = dir.join("bin");
     std::fs::create_dir_all(&bin).unwrap();
-    for b in ["gpsdrd", "gpsdr"] {
-        std::fs::copy(debug.join(b), bin.join(b)).unwrap();
-    }
-    (bin.join("gpsdrd"), bin.join("gpsdr"))
+    let copied: Vec<PathBuf> = built
+        .iter()
+        .map(|b| {
+            let to = bin.join(b.file_name().unwrap());
+            std::fs::copy(b, &to).unwrap();
+            to
+        })
+        .collect();
+    (copied[0].clone(), copied[1].clone())
 }
 
+/// A test's bus (gpsdr-test-support's) with its root as systemd/tmpfiles.d makes it.
 struct Setup {
+    bus: TestBus,
     dir: PathBuf,
-    prefix: String,
-    root: PathBuf,
 }
 
 impl Setup {
     fn new(name: &str) -> Setup {
-        let dir =
-            std::env::temp_dir().join(format!("gpsdr-identity-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
+        let bus = TestBus::new(&format!("identity{name}"));
+        let dir = bus.dir.clone();
         std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o755)).unwrap();
         // The bus's root: the gpsdr identity's, 0750, as systemd/tmpfiles.d makes it.
-        let root = dir.join("iox2");
-        std::fs::create_dir_all(&root).unwrap();
-        std::os::unix::fs::chown(&root, Some(GPSDR_UID), Some(GPSDR_UID)).unwrap();
-        std::fs::set_permissions(&root, std::fs::Permissions::from_mode(0o750)).unwrap();
-        Setup {
-            prefix: format!("gid{}{}_", std::process::id(), &name[..3]),
-            root,
-            dir,
-        }
+        let root = Path::new(&bus.root);
+        std::fs::create_dir_all(root).unwrap();
+        std::os::unix::fs::chown(root, Some(GPSDR_UID), Some(GPSDR_UID)).unwrap();
+        std::fs::set_permissions(root, std::fs::Permissions::from_mode(0o750)).unwrap();
+        Setup { bus, dir }
     }
 
     /// `exe args` as `uid` (primary group `gid`, supplementary `groups`), on this bus.
@@ -119,24 +94,9 @@ impl Setup {
             let g: Vec<String> = groups.iter().map(u32::to_string).collect();
             c.arg(format!("--groups={}", g.join(",")));
         }
-        c.arg(exe)
-            .env("GPSDR_IOX2_PREFIX", &self.prefix)
-            .env("GPSDR_IOX2_ROOT", format!("{}/", self.root.display()))
-            .stdin(Stdio::null());
+        c.arg(exe);
+        self.bus.env(&mut c).stdin(Stdio::null());
         c
-    }
-}
-
-impl Drop for Setup {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.dir);
-        if let Ok(entries) = std::fs::read_dir("/dev/shm") {
-            for e in entries.flatten() {
-                if e.file_name().to_string_lossy().starts_with(&self.prefix) {
-                    let _ = std::fs::remove_file(e.path());
-                }
-            }
-        }
     }
 }
 
@@ -170,7 +130,7 @@ fn gpsdrd(s: &Setup, gpsdrd: &Path) -> Child {
         &cfg,
         format!(
             "[vehicle]\nid = \"rav4\"\nmapping = {:?}\n[calibration]\npath = {:?}\n",
-            repo().join("tests/data/rav4/drive/mapping.toml"),
+            data("rav4/drive/mapping.toml"),
             state.join("calibration.toml")
         ),
     )
@@ -192,14 +152,12 @@ fn another_uid_cannot_publish_into_any_service_and_the_gpsdr_identity_subscribes
     let (gpsdrd_exe, gpsdr) = binaries(&s.dir);
     let mut daemon = gpsdrd(&s, &gpsdrd_exe);
     let mgmt = || -> Option<PathBuf> {
-        std::fs::read_dir("/dev/shm")
-            .ok()?
-            .flatten()
-            .map(|e| e.path())
-            .find(|p| {
-                let n = p.file_name().unwrap().to_string_lossy().into_owned();
-                n.starts_with(&s.prefix) && n.ends_with(".global_mgmt")
-            })
+        s.bus.shm_files().into_iter().find(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .ends_with(".global_mgmt")
+        })
     };
     assert!(
         wait_for_file(|| mgmt().is_some(), Duration::from_secs(20)),

@@ -13,15 +13,13 @@
 //! a loud named skip elsewhere.
 #![allow(clippy::disallowed_macros)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
+
+use gpsdr_test_support::{repo, runs_or_skips, target_dir, workspace_exes};
 
 const UNITS: [&str; 3] = ["gpsdr-gps.service", "gpsdr-can.service", "gpsdrd.service"];
 const MAX_EXPOSURE: f64 = 2.0;
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn systemd_dir() -> PathBuf {
     repo().join("systemd")
@@ -36,48 +34,18 @@ fn scratch(name: &str) -> PathBuf {
 
 /// Whether `tool` runs here; a failure under CI=true, a named skip elsewhere.
 fn have(tool: &str, test: &str) -> bool {
-    if Command::new(tool).arg("--version").output().is_ok() {
-        return true;
-    }
-    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
-    assert!(
-        !ci,
-        "{tool} is missing under CI=true (tests/run installs systemd)"
-    );
-    eprintln!("DEPLOY-SKIP {test}: {tool} is not installed");
-    false
+    let ok = Command::new(tool).arg("--version").output().is_ok();
+    runs_or_skips(ok, "DEPLOY-SKIP", test, &format!("{tool} is not installed"))
 }
 
-/// The three binaries, built if this test run did not build them.
+/// The three binaries' folder (target/debug), built if this test run did not build them.
 fn binaries() -> PathBuf {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let st = Command::new(cargo)
-        .args([
-            "build",
-            "-q",
-            "-p",
-            "gpsdr-gps",
-            "-p",
-            "gpsdr-can",
-            "-p",
-            "gpsdr-daemon",
-            "--bins",
-        ])
-        .current_dir(repo())
-        .status()
-        .unwrap();
-    assert!(st.success(), "building the binaries");
-    // target/debug, next to this test's own binary's deps/ directory.
-    let exe = std::env::current_exe().unwrap();
-    let debug = exe.parent().unwrap().parent().unwrap().to_path_buf();
-    for b in ["gpsdr-gps", "gpsdr-can", "gpsdrd"] {
-        assert!(
-            debug.join(b).is_file(),
-            "{} missing",
-            debug.join(b).display()
-        );
-    }
-    debug
+    workspace_exes(&[
+        ("gpsdr-gps", "gpsdr-gps"),
+        ("gpsdr-can", "gpsdr-can"),
+        ("gpsdr-daemon", "gpsdrd"),
+    ]);
+    target_dir()
 }
 
 #[test]

@@ -1,15 +1,9 @@
 //! `gpsdr decode` as a real process, on the committed captures.
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use gpsdr_test_support::data;
 use serde_json::Value;
-
-fn data(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data")
-        .join(rel)
-}
 
 fn run(args: &[&str]) -> (Vec<Value>, String, bool) {
     let o = Command::new(env!("CARGO_BIN_EXE_gpsdr"))

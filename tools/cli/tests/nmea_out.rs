@@ -5,17 +5,10 @@ use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
+use gpsdr_test_support::TestBus;
 use serialport::{SerialPort, TTYPort};
 
 const GPSDR: &str = env!("CARGO_BIN_EXE_gpsdr");
-
-fn gpsdr(prefix: &str, root: &str) -> Command {
-    let mut c = Command::new(GPSDR);
-    c.env("GPSDR_IOX2_PREFIX", prefix)
-        .env("GPSDR_IOX2_ROOT", root)
-        .stdin(Stdio::null());
-    c
-}
 
 fn checksum_ok(line: &str) -> bool {
     let Some((body, sum)) = line.strip_prefix('$').and_then(|l| l.split_once('*')) else {
@@ -27,14 +20,11 @@ fn checksum_ok(line: &str) -> bool {
 
 #[test]
 fn nmea_out_writes_each_periods_first_pose_to_a_serial_device() {
-    let id = std::process::id();
-    let (prefix, root) = (
-        format!("gpsdrn{id}dev_"),
-        format!("/tmp/gpsdr-nmeaout-{id}/"),
-    );
+    let bus = TestBus::new("nmeaout");
     let (master, slave) = TTYPort::pair().unwrap();
     let device = slave.name().unwrap();
-    let mut out = gpsdr(&prefix, &root)
+    let mut out = bus
+        .cmd(GPSDR)
         .args([
             "nmea-out", "--rate", "10", "--baud", "115200", "--device", &device,
         ])
@@ -47,7 +37,8 @@ fn nmea_out_writes_each_periods_first_pose_to_a_serial_device() {
     assert!(line.contains("writing to"), "{line}");
     // Poses k = 0..60, 10 ms apart, at UTC 2023-11-14T22:13:20Z + k * 10 ms: the first of
     // each 100 ms is k = 0, 10, ... 50; their fusion mode is k % 4 (0: initialising, 2: DR).
-    let st = gpsdr(&prefix, &root)
+    let st = bus
+        .cmd(GPSDR)
         .args([
             "pub-test",
             "-n",
@@ -73,16 +64,7 @@ fn nmea_out_writes_each_periods_first_pose_to_a_serial_device() {
     }
     let _ = Command::new("kill").arg(out.id().to_string()).status();
     assert!(out.wait().unwrap().success());
-    let _ = std::fs::remove_dir_all(&root);
-    for e in std::fs::read_dir("/dev/shm")
-        .into_iter()
-        .flatten()
-        .flatten()
-    {
-        if e.file_name().to_string_lossy().starts_with(&prefix) {
-            let _ = std::fs::remove_file(e.path());
-        }
-    }
+    drop(bus);
 
     for l in &lines {
         assert!(l.ends_with("\r\n") && checksum_ok(l.trim_end()), "{l:?}");

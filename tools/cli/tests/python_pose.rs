@@ -7,24 +7,21 @@
 mod live;
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
+use gpsdr_test_support::repo;
 use live::{Drive, Recorder, TestBus};
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
 fn script() -> PathBuf {
-    workspace().join("tools/python/gpsdr_pose.py")
+    repo().join("tools/python/gpsdr_pose.py")
 }
 
 /// The interpreter with iceoryx2 importable, or a loud skip (a failure under CI=true).
 fn python(test: &str) -> Option<PathBuf> {
     let py = std::env::var_os("GPSDR_PYTHON")
         .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().join("target/py-venv/bin/python"));
+        .unwrap_or_else(|| repo().join("target/py-venv/bin/python"));
     let ok = Command::new(&py)
         .args(["-c", "import iceoryx2"])
         .output()
@@ -50,7 +47,7 @@ fn the_python_layout_matches_the_c_header_and_a_changed_header_is_caught() {
     else {
         return;
     };
-    let header = workspace().join("ipc-types/include/gpsdr.h");
+    let header = repo().join("ipc-types/include/gpsdr.h");
     let out = Command::new(&py)
         .arg(script())
         .arg("--check-header")

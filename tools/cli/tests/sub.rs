@@ -6,81 +6,52 @@ use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::Duration;
 
+use gpsdr_test_support::{TestBus, signal};
+
 const GPSDR: &str = env!("CARGO_BIN_EXE_gpsdr");
 
-/// A private bus: its environment for the child processes, its files removed on drop.
-struct TestBus {
-    prefix: String,
-    root: String,
+/// `gpsdr ARGS` on `bus`.
+fn gpsdr(bus: &TestBus, args: &[&str]) -> Command {
+    let mut c = bus.cmd(GPSDR);
+    c.args(args);
+    c
 }
 
-impl TestBus {
-    fn new(test: &str) -> TestBus {
-        let id = std::process::id();
-        TestBus {
-            prefix: format!("gpsdrc{id}{test}_"),
-            root: format!("/tmp/gpsdr-clitest-{id}-{test}/"),
-        }
-    }
-
-    fn gpsdr(&self, args: &[&str]) -> Command {
-        let mut c = Command::new(GPSDR);
-        c.args(args)
-            .env("GPSDR_IOX2_PREFIX", &self.prefix)
-            .env("GPSDR_IOX2_ROOT", &self.root);
-        c
-    }
-
-    /// Starts `gpsdr sub ARGS` and returns once its ports are open (its stderr says so).
-    fn start_sub(&self, args: &[&str]) -> Child {
-        let mut child = self
-            .gpsdr(&[&["sub"], args].concat())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("spawning gpsdr sub");
-        let mut stderr = BufReader::new(child.stderr.take().unwrap());
-        let mut line = String::new();
-        stderr.read_line(&mut line).unwrap();
-        assert!(
-            line.starts_with("gpsdr sub: waiting on gpsdr/fusion/pose"),
-            "unexpected stderr: {line:?}"
-        );
-        child
-    }
-
-    fn publish(&self, count: u64) {
-        let out = self
-            .gpsdr(&[
-                "pub-test",
-                "--count",
-                &count.to_string(),
-                "--interval-ms",
-                "5",
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "pub-test failed: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
+/// Starts `gpsdr sub ARGS` and returns once its ports are open (its stderr says so).
+fn start_sub(bus: &TestBus, args: &[&str]) -> Child {
+    let mut child = gpsdr(bus, &[&["sub"], args].concat())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawning gpsdr sub");
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    stderr.read_line(&mut line).unwrap();
+    assert!(
+        line.starts_with("gpsdr sub: waiting on gpsdr/fusion/pose"),
+        "unexpected stderr: {line:?}"
+    );
+    child
 }
 
-impl Drop for TestBus {
-    fn drop(&mut self) {
-        std::fs::remove_dir_all(&self.root).ok();
-        for e in std::fs::read_dir("/dev/shm")
-            .into_iter()
-            .flatten()
-            .flatten()
-        {
-            if e.file_name().to_string_lossy().starts_with(&self.prefix) {
-                std::fs::remove_file(e.path()).ok();
-            }
-        }
-    }
+fn publish(bus: &TestBus, count: u64) {
+    let out = gpsdr(
+        bus,
+        &[
+            "pub-test",
+            "--count",
+            &count.to_string(),
+            "--interval-ms",
+            "5",
+        ],
+    )
+    .output()
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "pub-test failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 fn finish(child: Child) -> Output {
@@ -96,16 +67,19 @@ fn finish(child: Child) -> Output {
 #[test]
 fn sub_prints_every_published_pose_as_json_field_by_field() {
     let bus = TestBus::new("json");
-    let sub = bus.start_sub(&[
-        "gpsdr/fusion/pose",
-        "--format",
-        "json",
-        "--count",
-        "12",
-        "--timeout-s",
-        "20",
-    ]);
-    bus.publish(12);
+    let sub = start_sub(
+        &bus,
+        &[
+            "gpsdr/fusion/pose",
+            "--format",
+            "json",
+            "--count",
+            "12",
+            "--timeout-s",
+            "20",
+        ],
+    );
+    publish(&bus, 12);
     let out = finish(sub);
     let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
         .unwrap()
@@ -184,8 +158,11 @@ fn sub_prints_every_published_pose_as_json_field_by_field() {
 #[test]
 fn sub_prints_csv_with_one_header_row() {
     let bus = TestBus::new("csv");
-    let sub = bus.start_sub(&["fusion/pose", "-f", "csv", "-n", "3", "--timeout-s", "20"]);
-    bus.publish(3);
+    let sub = start_sub(
+        &bus,
+        &["fusion/pose", "-f", "csv", "-n", "3", "--timeout-s", "20"],
+    );
+    publish(&bus, 3);
     let text = String::from_utf8(finish(sub).stdout).unwrap();
     let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 4, "{text}");
@@ -210,8 +187,8 @@ fn sub_prints_csv_with_one_header_row() {
 #[test]
 fn sub_table_names_enums_and_flags() {
     let bus = TestBus::new("table");
-    let sub = bus.start_sub(&["fusion/pose", "-n", "2", "--timeout-s", "20"]);
-    bus.publish(2);
+    let sub = start_sub(&bus, &["fusion/pose", "-n", "2", "--timeout-s", "20"]);
+    publish(&bus, 2);
     let text = String::from_utf8(finish(sub).stdout).unwrap();
     assert!(text.starts_with("--- gpsdr/fusion/pose seq 0\n"), "{text}");
     assert!(text.contains("--- gpsdr/fusion/pose seq 1\n"), "{text}");
@@ -236,10 +213,12 @@ fn sub_table_names_enums_and_flags() {
 #[test]
 fn sub_times_out_without_a_publisher() {
     let bus = TestBus::new("timeout");
-    let out = bus
-        .gpsdr(&["sub", "fusion/pose", "-n", "1", "--timeout-s", "0.3"])
-        .output()
-        .unwrap();
+    let out = gpsdr(
+        &bus,
+        &["sub", "fusion/pose", "-n", "1", "--timeout-s", "0.3"],
+    )
+    .output()
+    .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -252,7 +231,7 @@ fn sub_times_out_without_a_publisher() {
 #[test]
 fn sub_rejects_an_unknown_service_and_lists_the_table() {
     let bus = TestBus::new("unknown");
-    let out = bus.gpsdr(&["sub", "fusion/nope"]).output().unwrap();
+    let out = gpsdr(&bus, &["sub", "fusion/nope"]).output().unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("unknown service \"fusion/nope\""), "{err}");
@@ -280,15 +259,9 @@ fn sub_help_shows_the_service_table() {
 #[test]
 fn sub_exits_cleanly_on_sigterm() {
     let bus = TestBus::new("sigterm");
-    let child = bus.start_sub(&["fusion/pose"]);
+    let child = start_sub(&bus, &["fusion/pose"]);
     std::thread::sleep(Duration::from_millis(100));
-    // SAFETY: kill(2) on our own child's pid.
-    assert_eq!(unsafe { libc_kill(child.id() as i32, 15) }, 0);
+    signal(child.id(), "TERM");
     let out = child.wait_with_output().unwrap();
     assert!(out.status.success(), "status {:?}", out.status);
-}
-
-unsafe extern "C" {
-    #[link_name = "kill"]
-    fn libc_kill(pid: i32, sig: i32) -> i32;
 }

@@ -18,8 +18,8 @@
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc::{Receiver, channel};
+use std::process::{Command, Stdio};
+use std::sync::mpsc::channel;
 use std::time::{Duration, Instant};
 
 use gpsdr_daemon::convert::{InputAges, pose_message};
@@ -28,6 +28,7 @@ use gpsdr_decode::drive_folder::DriveFolder;
 use gpsdr_ipc_types::pose::pose_valid;
 use gpsdr_ipc_types::{GyroSampleV1, PoseV1};
 use gpsdr_replay::ReplayOptions;
+use gpsdr_test_support::{Proc, TestBus, built_exe, data, num};
 use gpsdr_vcan_tests::vcan_or_skip;
 
 const WAIT: Duration = Duration::from_secs(60);
@@ -41,102 +42,15 @@ fn gpsdr_exe() -> PathBuf {
         .unwrap_or_else(|_| env!("CARGO_BIN_EXE_gpsdr").into())
 }
 
-/// A binary of another workspace package: beside `gpsdr` (`cargo nextest run
-/// --workspace` builds it there), else in the build's target directory. A nextest
-/// archive holds only the binaries of packages with selected tests (gpsdr-can and
-/// gpsdr here, not gpsdr-gps or gpsdrd), so in tests/run's VM the second place serves:
-/// the guest sees the host's tree at its own path.
+/// `cmd` as [`Proc`] named `name`, waiting [`WAIT`] for a log line.
+fn spawn(name: &str, cmd: &mut Command) -> Proc {
+    Proc::spawn(name, cmd).waiting(WAIT)
+}
+
+/// A binary of another workspace package, beside `gpsdr` or in the build's target
+/// directory (see [`built_exe`]).
 fn sibling_exe(name: &str) -> PathBuf {
-    let beside = gpsdr_exe().parent().unwrap().join(name);
-    let target = option_env!("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"))
-        .join("debug")
-        .join(name);
-    [beside, target.clone()]
-        .into_iter()
-        .find(|p| p.is_file())
-        .unwrap_or_else(|| {
-            panic!(
-                "{name} is neither beside gpsdr nor at {}: build it (cargo build -p gpsdr-can \
-                 -p gpsdr-gps -p gpsdr-daemon)",
-                target.display()
-            )
-        })
-}
-
-fn repo_data(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data")
-        .join(rel)
-}
-
-/// One process and its stderr lines (echoed with a tag).
-struct Proc {
-    name: &'static str,
-    child: Child,
-    log: Receiver<String>,
-}
-
-impl Proc {
-    fn spawn(name: &'static str, cmd: &mut Command) -> Proc {
-        let mut child = cmd
-            .stdin(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap_or_else(|e| panic!("starting {name}: {e}"));
-        let (tx, rx) = channel();
-        let err = BufReader::new(child.stderr.take().unwrap());
-        std::thread::spawn(move || {
-            for l in err.lines().map_while(Result::ok) {
-                eprintln!("[{name}] {l}");
-                if tx.send(l).is_err() {
-                    break;
-                }
-            }
-        });
-        Proc {
-            name,
-            child,
-            log: rx,
-        }
-    }
-
-    fn wait_log(&self, what: &str) -> String {
-        let end = Instant::now() + WAIT;
-        loop {
-            match self
-                .log
-                .recv_timeout(end.saturating_duration_since(Instant::now()))
-            {
-                Ok(l) if l.contains(what) => return l,
-                Ok(_) => {}
-                Err(e) => panic!("{}: no log line with {what:?} ({e})", self.name),
-            }
-        }
-    }
-
-    /// SIGTERM, then the log line containing `what` (if any) and the exit status.
-    fn terminate(mut self, what: Option<&str>) -> Option<String> {
-        let st = Command::new("kill")
-            .args(["-TERM", &self.child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(st.success(), "kill {}", self.name);
-        let line = what.map(|w| self.wait_log(w));
-        let st = self.child.wait().unwrap();
-        assert!(st.success(), "{} exited with {st}", self.name);
-        line
-    }
-}
-
-fn field(line: &str, key: &str) -> u64 {
-    line.split_whitespace()
-        .find_map(|w| w.strip_prefix(&format!("{key}=")))
-        .unwrap_or_else(|| panic!("no {key} in {line}"))
-        .trim_matches(|c: char| !c.is_ascii_digit())
-        .parse()
-        .unwrap()
+    built_exe(&gpsdr_exe(), name)
 }
 
 /// The CAN id of the mapping's yaw-rate message (`[yaw_rate] message` in mapping.toml,
@@ -416,25 +330,13 @@ fn end_to_end(name: &str, dir: &Path, log_iface: &str) {
     );
 
     // The live system, each part its own process on a private bus.
-    let pid = std::process::id();
-    let tmp = std::env::temp_dir().join(format!("gpsdr-e2e-{name}-{pid}"));
-    std::fs::create_dir_all(&tmp).unwrap();
-    let prefix = format!("gpsdre2e{pid}{}_", &name[..3]);
-    let root = tmp.join("iox2");
-    let on_bus = |exe: PathBuf| {
-        let mut c = Command::new(exe);
-        c.env("GPSDR_IOX2_PREFIX", &prefix)
-            .env("GPSDR_IOX2_ROOT", &root);
-        c
-    };
+    let bus = TestBus::new(&format!("e2e{name}"));
+    let tmp = &bus.dir;
+    let on_bus = |exe: PathBuf| bus.cmd(exe);
     let mapping = std::fs::canonicalize(dir.join("mapping.toml")).unwrap();
     let can_log = std::fs::canonicalize(dir.join("can.log")).unwrap();
     let pty = tmp.join("gps0");
-    let write = |file: &str, text: String| {
-        let p = tmp.join(file);
-        std::fs::write(&p, text).unwrap();
-        p
-    };
+    let write = |file: &str, text: String| bus.write(file, &text);
     let daemon_cfg = write(
         "gpsdrd.toml",
         format!(
@@ -457,7 +359,7 @@ fn end_to_end(name: &str, dir: &Path, log_iface: &str) {
     sub_cmd
         .args(["sub", "fusion/pose", "--format", "json"])
         .stdout(Stdio::piped());
-    let mut sub = Proc::spawn("gpsdr sub", &mut sub_cmd);
+    let mut sub = spawn("gpsdr sub", &mut sub_cmd);
     sub.wait_log("waiting on");
     let out = BufReader::new(sub.child.stdout.take().unwrap());
     let (ptx, prx) = channel();
@@ -471,20 +373,20 @@ fn end_to_end(name: &str, dir: &Path, log_iface: &str) {
         }
         n
     });
-    let daemon = Proc::spawn(
+    let daemon = spawn(
         "gpsdrd",
         on_bus(sibling_exe("gpsdrd"))
             .arg("--config")
             .arg(&daemon_cfg),
     );
-    let can = Proc::spawn(
+    let can = spawn(
         "gpsdr-can",
         on_bus(sibling_exe("gpsdr-can"))
             .arg("--config")
             .arg(&can_cfg),
     );
     can.wait_log("listening on vcan0");
-    let play = Proc::spawn(
+    let play = spawn(
         "play-nmea",
         Command::new(gpsdr_exe())
             .arg("play-nmea")
@@ -496,7 +398,7 @@ fn end_to_end(name: &str, dir: &Path, log_iface: &str) {
             .arg(&can_log),
     );
     play.wait_log("ready:");
-    let gps = Proc::spawn(
+    let gps = spawn(
         "gpsdr-gps",
         on_bus(sibling_exe("gpsdr-gps"))
             .arg("--config")
@@ -522,11 +424,11 @@ fn end_to_end(name: &str, dir: &Path, log_iface: &str) {
     // Let the last poses through, then stop everything (the CAN reader first: its
     // exit line has the counters).
     std::thread::sleep(Duration::from_secs(2));
-    let can_exit = can.terminate(Some("exit: ")).unwrap();
-    let gps_exit = gps.terminate(Some("exit: ")).unwrap();
+    let can_exit = can.terminate("exit: ");
+    let gps_exit = gps.terminate("exit: ");
     std::thread::sleep(Duration::from_millis(500));
-    daemon.terminate(None);
-    sub.terminate(None);
+    daemon.stop();
+    sub.stop();
     let n_lines = reader.join().unwrap();
     let lines: Vec<String> = prx.try_iter().collect();
     let keep = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
@@ -544,8 +446,8 @@ fn end_to_end(name: &str, dir: &Path, log_iface: &str) {
     eprintln!("{name}: play-nmea: {play_done}");
     eprintln!("{name}: gpsdr-gps: {gps_exit}");
     eprintln!("{name}: gpsdr-can: {can_exit}");
-    let can_frames = field(&can_exit, "frames");
-    let kernel_drops = field(&can_exit, "kernel_drops");
+    let can_frames = num(&can_exit, "frames");
+    let kernel_drops = num(&can_exit, "kernel_drops");
     let c = compare(&replay, &live);
     let count_err = (live.len() as f64 - replay.len() as f64) / replay.len() as f64;
     let (stall_ms, stalls_over_20ms) = stalls(&replay, &live);
@@ -591,7 +493,7 @@ fn end_to_end(name: &str, dir: &Path, log_iface: &str) {
         );
     }
     eprintln!("FIGURES {figures}");
-    let _ = std::fs::remove_dir_all(&tmp);
+    drop(bus);
 
     // What holds however slow the machine: every frame read, none dropped, the poses
     // the drive implies.
@@ -643,7 +545,7 @@ fn vcan_end_to_end_rav4_minute() {
     }
     // The log names can0, can1, can128 and can129; the mapped ids (0x024, 0x0AA,
     // 0x3BC) are all on can0.
-    end_to_end("rav4", &repo_data("rav4/drive"), "can0");
+    end_to_end("rav4", &data("rav4/drive"), "can0");
 }
 
 #[test]

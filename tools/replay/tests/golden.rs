@@ -9,11 +9,13 @@
 #![allow(clippy::disallowed_macros)]
 
 mod golden_support;
+mod simulated;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use golden_support::{Outcome, changes_file, check_or_bless, golden_dir, run, sha256_hex};
 use gpsdr_replay::{Outage, ReplayOptions};
+use simulated::simulate;
 
 /// Bounds on one GPS-less window: end error (% of distance, and m), heading max (deg).
 /// Set from docs/ACCURACY.md: the p68 marks where the core meets them
@@ -24,25 +26,6 @@ struct Bound {
     end_pct: f64,
     end_m: f64,
     heading_max_deg: f64,
-}
-
-fn simulate(scenario: &str, seed: u64, excerpt: Option<(f64, f64)>) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "gpsdr-golden-{scenario}-{seed}-{}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    gpsdr_sim::run(&gpsdr_sim::SimArgs {
-        scenario: scenario.into(),
-        seed,
-        out: dir.clone(),
-        car: gpsdr_sim::Car::Hyundai,
-        tilted: false,
-        from_s: excerpt.map(|e| e.0),
-        duration_s: excerpt.map(|e| e.1),
-    })
-    .unwrap();
-    dir
 }
 
 fn check_bounds(name: &str, o: &Outcome, bounds: &[Bound], windows_expected: usize) {
@@ -92,7 +75,7 @@ fn sim_case(
     bounds: &[Bound],
     windows: usize,
 ) {
-    let dir = simulate(scenario, 1000, excerpt);
+    let dir = simulate("golden", scenario, 1000, excerpt, false);
     let opts = ReplayOptions {
         outages,
         ..ReplayOptions::default()
@@ -112,7 +95,7 @@ const fn bound(kind: &'static str, end_pct: f64, end_m: f64, heading_max_deg: f6
 
 #[test]
 fn rav4_minute_with_gps_cut_from_20_to_50_s() {
-    let dir = golden_support::repo().join("tests/data/rav4/drive");
+    let dir = gpsdr_test_support::data("rav4/drive");
     let opts = ReplayOptions {
         outages: Some(vec![Outage {
             start_s: 20.0,

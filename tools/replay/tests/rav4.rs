@@ -7,7 +7,7 @@ use gpsdr_replay::{Outage, ReplayOptions, replay};
 use std::path::PathBuf;
 
 fn drive() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/rav4/drive")
+    gpsdr_test_support::data("rav4/drive")
 }
 
 fn truth() -> Truth {

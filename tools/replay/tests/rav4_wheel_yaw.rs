@@ -7,7 +7,7 @@ use gpsdr_replay::wheel_yaw_check::{WheelYawAgreement, measure};
 use std::path::PathBuf;
 
 fn drive() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/rav4/drive")
+    gpsdr_test_support::data("rav4/drive")
 }
 
 /// The nominal rear track the figures are computed with, m.

@@ -2,29 +2,13 @@
 //! behaviour that synthetic unit tests cannot show.
 #![allow(clippy::disallowed_macros)]
 
+mod simulated;
+
 use gpsdr_fusion::{AidingMode, Pose};
 use gpsdr_replay::eval::Truth;
 use gpsdr_replay::{ReplayOptions, replay};
+use simulated::simulate;
 use std::path::PathBuf;
-
-fn simulate(scenario: &str, seed: u64, from_s: f64, duration_s: f64, tilted: bool) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "gpsdr-simdrive-{scenario}-{seed}-{tilted}-{}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    gpsdr_sim::run(&gpsdr_sim::SimArgs {
-        scenario: scenario.into(),
-        seed,
-        out: dir.clone(),
-        car: gpsdr_sim::Car::Hyundai,
-        tilted,
-        from_s: Some(from_s),
-        duration_s: Some(duration_s),
-    })
-    .unwrap();
-    dir
-}
 
 fn truth_rows(dir: &PathBuf) -> Vec<gpsdr_decode::truth::TruthRow> {
     gpsdr_decode::drive_folder::DriveFolder::open(dir)
@@ -45,7 +29,7 @@ fn true_bias(rows: &[gpsdr_decode::truth::TruthRow], t_s: f64) -> f64 {
 #[test]
 fn straight_outage_motion_aided_keeps_learning_the_bias_conventional_does_not() {
     // The paper's straight experiment: GPS cut from 1600 s to 1900 s (scenario.toml).
-    let dir = simulate("straight", 4, 1450.0, 460.0, false);
+    let dir = simulate("simdrive", "straight", 4, Some((1450.0, 460.0)), false);
     let rows = truth_rows(&dir);
     let mut out = Vec::new();
     for mode in [AidingMode::MotionAided, AidingMode::Conventional] {
@@ -104,7 +88,7 @@ fn straight_outage_motion_aided_keeps_learning_the_bias_conventional_does_not() 
 
 #[test]
 fn garage_reversing_into_a_bay_is_flagged_with_negative_speed() {
-    let dir = simulate("garage", 5, 0.0, 1e9, false);
+    let dir = simulate("simdrive", "garage", 5, Some((0.0, 1e9)), false);
     let rows = truth_rows(&dir);
     let truth = Truth::new(rows.clone());
     let mut rev_truth = 0usize;
@@ -146,7 +130,7 @@ fn garage_reversing_into_a_bay_is_flagged_with_negative_speed() {
 
 #[test]
 fn garage_without_gps_the_rear_wheels_keep_the_gyro_scale_within_2_percent() {
-    let dir = simulate("garage", 6, 0.0, 1e9, false);
+    let dir = simulate("simdrive", "garage", 6, Some((0.0, 1e9)), false);
     let rows = truth_rows(&dir);
     let true_sf = rows
         .last()
@@ -154,8 +138,7 @@ fn garage_without_gps_the_rear_wheels_keep_the_gyro_scale_within_2_percent() {
         .gyro_sf
         .expect("the simulator writes the gyro scale");
     // The wheel-speed mapping of the same car (WHL_SPD11: per-wheel speeds).
-    let speeds = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data/dbc/hyundai_can.speeds.mapping.toml");
+    let speeds = gpsdr_test_support::data("dbc/hyundai_can.speeds.mapping.toml");
     let mut out = Vec::new();
     for track in [None, Some(1.6)] {
         let opts = ReplayOptions {
@@ -191,7 +174,7 @@ fn garage_without_gps_the_rear_wheels_keep_the_gyro_scale_within_2_percent() {
 #[test]
 fn a_20deg_tilted_gyro_scale_is_learnt_within_1_percent_on_the_turn_scenario() {
     // The tilted variant reads omega cos(20 deg) on top of its drawn scale error.
-    let dir = simulate("turn", 7, 0.0, 900.0, true);
+    let dir = simulate("simdrive", "turn", 7, Some((0.0, 900.0)), true);
     let rows = truth_rows(&dir);
     let true_sf = rows.last().unwrap().gyro_sf.unwrap();
     let mut last = None;

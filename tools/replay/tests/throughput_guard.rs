@@ -4,23 +4,15 @@
 //! hour of drive) is a benchmark: docs/PERFORMANCE.md.
 #![allow(clippy::disallowed_macros)]
 
+mod simulated;
+
 use gpsdr_replay::{ReplayOptions, replay};
+use simulated::simulate;
 use std::time::Instant;
 
 #[test]
 fn replay_runs_at_least_50_times_real_time() {
-    let dir = std::env::temp_dir().join(format!("gpsdr-guard-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    gpsdr_sim::run(&gpsdr_sim::SimArgs {
-        scenario: "city".into(),
-        seed: 3,
-        out: dir.clone(),
-        car: gpsdr_sim::Car::Hyundai,
-        tilted: false,
-        from_s: Some(100.0),
-        duration_s: Some(120.0),
-    })
-    .unwrap();
+    let dir = simulate("guard", "city", 3, Some((100.0, 120.0)), false);
     let frames = std::fs::read_to_string(dir.join("can.log"))
         .unwrap()
         .lines()

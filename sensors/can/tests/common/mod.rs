@@ -1,17 +1,15 @@
-//! Shared by gpsdr-can's process tests: the binary, the test data, and the process with
-//! its log read line by line.
+//! Shared by gpsdr-can's process tests: the binary, and the process on a test's bus
+//! (the bus, the process handle and the test data are gpsdr-test-support's).
 #![allow(dead_code)]
 
-use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc::{Receiver, channel};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use gpsdr_ipc_types::BusConfig;
+use gpsdr_ipc_types::{GyroSampleV1, TopicSubscriber, WheelSampleV1};
+use gpsdr_test_support::{Proc, TestBus, data};
 
 /// How long a log line may take to come.
-pub const WAIT: Duration = Duration::from_secs(120);
+pub const WAIT: Duration = Proc::WAIT;
 
 /// `gpsdr-can`: nextest's path (an archive replayed in the VM), else cargo's.
 pub fn bin() -> PathBuf {
@@ -23,88 +21,57 @@ pub fn bin() -> PathBuf {
     env!("CARGO_BIN_EXE_gpsdr-can").into()
 }
 
-/// A path under the workspace's `tests/data/`.
-pub fn data(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data")
-        .join(rel)
+/// `gpsdr-can ARGS` on `bus`, its log read line by line.
+pub fn spawn(bus: &TestBus, args: &[&str]) -> Proc {
+    Proc::spawn("gpsdr-can", bus.cmd(bin()).args(args))
 }
 
-/// The number after `key=` in a `key=value` log line.
-pub fn field(line: &str, key: &str) -> u64 {
-    line.split_whitespace()
-        .find_map(|w| w.strip_prefix(&format!("{key}=")))
-        .unwrap_or_else(|| panic!("no {key} in {line}"))
-        .parse()
+/// Receives from both subscribers until `n_gyro` gyro and `n_wheel` wheel samples have
+/// come (within `wait`).
+pub fn receive_samples(
+    gyro_sub: &TopicSubscriber<GyroSampleV1>,
+    wheel_sub: &TopicSubscriber<WheelSampleV1>,
+    (n_gyro, n_wheel): (usize, usize),
+    wait: Duration,
+) -> (Vec<GyroSampleV1>, Vec<WheelSampleV1>) {
+    let (mut gyro, mut wheel) = (Vec::new(), Vec::new());
+    let end = Instant::now() + wait;
+    while gyro.len() < n_gyro || wheel.len() < n_wheel {
+        assert!(
+            Instant::now() < end,
+            "{} of {n_gyro} gyro, {} of {n_wheel} wheel samples",
+            gyro.len(),
+            wheel.len(),
+        );
+        let mut any = false;
+        while let Some(g) = gyro_sub.receive().unwrap() {
+            gyro.push(g);
+            any = true;
+        }
+        while let Some(w) = wheel_sub.receive().unwrap() {
+            wheel.push(w);
+            any = true;
+        }
+        if !any {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+    (gyro, wheel)
+}
+
+/// `secs.micros` (a candump or CSV stamp) to ns.
+pub fn ns(s: &str) -> i64 {
+    let (a, b) = s.split_once('.').unwrap();
+    (a.parse::<i64>().unwrap() * 1_000_000 + format!("{b:0<6}").parse::<i64>().unwrap()) * 1000
+}
+
+/// The rows (after the header) of the dataset's CSV `rel` with t_boot_s in [t0, t1] ns.
+pub fn csv_rows(rel: &str, t0: i64, t1: i64) -> Vec<Vec<String>> {
+    std::fs::read_to_string(data(rel))
         .unwrap()
-}
-
-/// A running process and its standard error, line by line (echoed to ours, each line
-/// prefixed with its name).
-pub struct Proc {
-    pub name: &'static str,
-    pub child: Child,
-    pub log: Receiver<String>,
-}
-
-/// `gpsdr-can ARGS` on `bus`.
-pub fn spawn(bus: &BusConfig, args: &[&str]) -> Proc {
-    Proc::spawn("gpsdr-can", bus, &bin(), args)
-}
-
-impl Proc {
-    /// `exe ARGS` on `bus`, its standard error read by a thread.
-    pub fn spawn(name: &'static str, bus: &BusConfig, exe: &Path, args: &[&str]) -> Proc {
-        let mut child = Command::new(exe)
-            .args(args)
-            .env("GPSDR_IOX2_PREFIX", bus.prefix.as_ref().unwrap())
-            .env("GPSDR_IOX2_ROOT", bus.root.as_ref().unwrap())
-            .stdin(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap_or_else(|e| panic!("starting {}: {e}", exe.display()));
-        let (tx, rx) = channel();
-        let err = BufReader::new(child.stderr.take().unwrap());
-        std::thread::spawn(move || {
-            for l in err.lines().map_while(Result::ok) {
-                eprintln!("[{name}] {l}");
-                if tx.send(l).is_err() {
-                    break;
-                }
-            }
-        });
-        Proc {
-            name,
-            child,
-            log: rx,
-        }
-    }
-
-    /// Log lines until one contains `what` (at most [`WAIT`]); that line.
-    pub fn wait_log(&self, what: &str) -> String {
-        let end = Instant::now() + WAIT;
-        loop {
-            match self
-                .log
-                .recv_timeout(end.saturating_duration_since(Instant::now()))
-            {
-                Ok(l) if l.contains(what) => return l,
-                Ok(_) => {}
-                Err(e) => panic!("{}: no log line with {what:?} ({e})", self.name),
-            }
-        }
-    }
-
-    /// SIGTERM; the log line containing `what`; asserts a clean exit.
-    pub fn terminate(mut self, what: &str) -> String {
-        let st = Command::new("kill")
-            .args(["-TERM", &self.child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(st.success());
-        let line = self.wait_log(what);
-        let st = self.child.wait().unwrap();
-        assert!(st.success(), "{} exited with {st}", self.name);
-        line
-    }
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_owned).collect::<Vec<_>>())
+        .filter(|r| (t0..=t1).contains(&ns(&r[0])))
+        .collect()
 }

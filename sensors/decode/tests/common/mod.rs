@@ -1,17 +1,11 @@
 //! Shared by the integration tests: the RAV4 minute's u-blox fixes as 1 Hz NMEA.
 #![allow(dead_code)]
 
-use std::path::{Path, PathBuf};
-
 use gpsdr_decode::nmea_line::with_checksum;
 use gpsdr_decode::tnmea::TnmeaWriter;
 use gpsdr_units::time::MonoTime;
 
-pub fn data(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data")
-        .join(rel)
-}
+pub use gpsdr_test_support::data;
 
 /// Unix seconds of `t_boot_s = 0` on the RAV4 minute: GPS time of week is
 /// `t_boot_s + 357697.849502` in GPS week 2012, and GPS - UTC = 18 s in 2018.

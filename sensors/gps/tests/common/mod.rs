@@ -2,51 +2,41 @@
 //! log lines, pty pairs.
 #![allow(dead_code)]
 
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc::{Receiver, channel};
 use std::time::{Duration, Instant};
 
 use gpsdr_decode::nmea_line::with_checksum;
 use gpsdr_ipc_types::iceoryx2::node::NodeView;
 use gpsdr_ipc_types::iceoryx2::prelude::*;
 use gpsdr_ipc_types::{BusConfig, GpsFixV1, TopicSubscriber};
+use gpsdr_test_support::{Proc, TestBus};
 use serialport::TTYPort;
 
 pub const GPS: &str = env!("CARGO_BIN_EXE_gpsdr-gps");
 pub const WAIT: Duration = Duration::from_secs(20);
 
+/// One test's bus (gpsdr-test-support's), with gpsdr-gps started on it.
 pub struct Env {
-    pub prefix: String,
-    pub root: String,
+    pub bus: TestBus,
     pub dir: PathBuf,
 }
 
 impl Env {
     pub fn new(test: &str) -> Env {
-        let id = std::process::id();
-        let dir = std::env::temp_dir().join(format!("gpsdr-gpstest-{id}-{test}"));
-        std::fs::create_dir_all(&dir).unwrap();
-        Env {
-            prefix: format!("gpsdrg{id}{test}_"),
-            root: format!("/tmp/gpsdr-gpstest-iox-{id}-{test}/"),
-            dir,
-        }
+        let bus = TestBus::new(test);
+        let dir = bus.dir.clone();
+        Env { bus, dir }
     }
 
     pub fn bus_config(&self) -> BusConfig {
-        BusConfig {
-            prefix: Some(self.prefix.clone()),
-            root: Some(self.root.clone()),
-        }
+        self.bus.bus_config()
     }
 
     pub fn iceoryx2_config(&self) -> Config {
         let mut cfg = Config::default();
-        cfg.global.prefix = FileName::new(self.prefix.as_bytes()).unwrap();
+        cfg.global.prefix = FileName::new(self.bus.prefix.as_bytes()).unwrap();
         cfg.global.set_root_path(
-            &gpsdr_ipc_types::iceoryx2::prelude::Path::new(self.root.as_bytes()).unwrap(),
+            &gpsdr_ipc_types::iceoryx2::prelude::Path::new(self.bus.root.as_bytes()).unwrap(),
         );
         cfg
     }
@@ -95,101 +85,12 @@ impl Env {
 
     /// gpsdr-gps with these arguments on this test's bus; its log lines are echoed.
     pub fn spawn(&self, args: &[&str]) -> Daemon {
-        let mut child = Command::new(GPS)
-            .args(args)
-            .env("GPSDR_IOX2_PREFIX", &self.prefix)
-            .env("GPSDR_IOX2_ROOT", &self.root)
-            .stdin(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let (tx, rx) = channel();
-        let err = BufReader::new(child.stderr.take().unwrap());
-        std::thread::spawn(move || {
-            for l in err.lines().map_while(Result::ok) {
-                eprintln!("[gpsdr-gps] {l}");
-                if tx.send(l).is_err() {
-                    break;
-                }
-            }
-        });
-        Daemon { child, log: rx }
+        Proc::spawn("gpsdr-gps", self.bus.cmd(GPS).args(args)).waiting(WAIT)
     }
 }
 
-impl Drop for Env {
-    fn drop(&mut self) {
-        std::fs::remove_dir_all(&self.root).ok();
-        std::fs::remove_dir_all(&self.dir).ok();
-        for e in std::fs::read_dir("/dev/shm")
-            .into_iter()
-            .flatten()
-            .flatten()
-        {
-            if e.file_name().to_string_lossy().starts_with(&self.prefix) {
-                std::fs::remove_file(e.path()).ok();
-            }
-        }
-    }
-}
-
-pub struct Daemon {
-    pub child: Child,
-    pub log: Receiver<String>,
-}
-
-impl Daemon {
-    /// The first log line containing `what`, waiting for it.
-    pub fn wait_log(&self, what: &str) -> String {
-        let end = Instant::now() + WAIT;
-        loop {
-            let left = end.saturating_duration_since(Instant::now());
-            match self.log.recv_timeout(left) {
-                Ok(l) if l.contains(what) => return l,
-                Ok(_) => {}
-                Err(e) => panic!("no log line with {what:?} ({e})"),
-            }
-        }
-    }
-
-    /// SIGTERM, a clean exit, and its exit summary.
-    /// Waits for the process to end by itself (a replay), with its exit line.
-    pub fn finish(mut self, exit_line: &str) -> String {
-        let exit = self.wait_log(exit_line);
-        let st = self.child.wait().unwrap();
-        assert!(st.success(), "gpsdr-gps exited with {st}");
-        exit
-    }
-
-    pub fn stop(self) -> String {
-        self.stop_with("exit: ")
-    }
-
-    /// SIGTERM, a clean exit, and the log line containing `exit_line`.
-    pub fn stop_with(mut self, exit_line: &str) -> String {
-        // SAFETY: kill(2) on our own child's pid.
-        assert_eq!(
-            unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) },
-            0
-        );
-        let exit = self.wait_log(exit_line);
-        let st = self.child.wait().unwrap();
-        assert!(st.success(), "gpsdr-gps exited with {st}");
-        exit
-    }
-}
-
-/// `key=value` from a summary line.
-pub fn field(line: &str, key: &str) -> String {
-    line.split_whitespace()
-        .find_map(|w| w.strip_prefix(&format!("{key}=")))
-        .unwrap_or_else(|| panic!("no {key} in {line}"))
-        .to_owned()
-}
-
-pub fn num(line: &str, key: &str) -> u64 {
-    field(line, key).parse().unwrap()
-}
+/// gpsdr-gps, its log read line by line.
+pub type Daemon = Proc;
 
 pub fn receive(sub: &TopicSubscriber<GpsFixV1>, n: usize) -> Vec<GpsFixV1> {
     let end = Instant::now() + WAIT;

@@ -4,11 +4,13 @@
 //! the Python reader).
 #![allow(dead_code)]
 
-use std::io::{BufRead, BufReader, Read};
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::OnceLock;
 use std::thread::JoinHandle;
+
+pub use gpsdr_test_support::TestBus;
+use gpsdr_test_support::{is_ci, sensor_replays, wait_for_line, workspace_exes};
 
 pub const GPSDR: &str = env!("CARGO_BIN_EXE_gpsdr");
 
@@ -17,11 +19,6 @@ pub const GPSDR: &str = env!("CARGO_BIN_EXE_gpsdr");
 /// from 00:00:00 UTC.
 pub const SIM_FROM_S: &str = "120";
 pub const SIM_DURATION_S: &str = "80";
-
-/// Under CI=true a consumer test whose tool is missing fails; elsewhere it says so loudly.
-pub fn is_ci() -> bool {
-    matches!(std::env::var("CI").as_deref(), Ok("true") | Ok("1"))
-}
 
 /// `None` after a loud skip line naming the test; a panic with the same text under CI.
 pub fn skip_or_fail(tag: &str, test: &str, why: &str) -> Option<std::convert::Infallible> {
@@ -34,99 +31,15 @@ pub fn skip_or_fail(tag: &str, test: &str, why: &str) -> Option<std::convert::In
     None
 }
 
-/// A private bus (prefix and root) and a scratch folder, removed on drop.
-pub struct TestBus {
-    pub prefix: String,
-    pub root: PathBuf,
-    pub dir: PathBuf,
-}
-
-impl TestBus {
-    pub fn new(name: &str) -> TestBus {
-        let pid = std::process::id();
-        let dir = std::env::temp_dir().join(format!("gpsdr-consumer-{name}-{pid}"));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        TestBus {
-            prefix: format!("gpsdrk{pid}{name}_"),
-            root: dir.join("iox2"),
-            dir,
-        }
-    }
-
-    pub fn cmd(&self, exe: impl AsRef<Path>) -> Command {
-        let mut c = Command::new(exe.as_ref());
-        c.env("GPSDR_IOX2_PREFIX", &self.prefix)
-            .env("GPSDR_IOX2_ROOT", &self.root)
-            .stdin(Stdio::null());
-        c
-    }
-}
-
-impl Drop for TestBus {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.dir);
-        for e in std::fs::read_dir("/dev/shm")
-            .into_iter()
-            .flatten()
-            .flatten()
-        {
-            if e.file_name().to_string_lossy().starts_with(&self.prefix) {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
-}
-
 /// `gpsdrd`, `gpsdr-gps` and `gpsdr-can`, built once per test binary.
 pub fn daemon_exes() -> (PathBuf, PathBuf, PathBuf) {
-    static BUILT: OnceLock<()> = OnceLock::new();
-    let dir = Path::new(GPSDR).parent().unwrap().to_path_buf();
-    BUILT.get_or_init(|| {
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let st = Command::new(cargo)
-            .args(["build", "-q", "-p", "gpsdr-daemon", "--bin", "gpsdrd"])
-            .args([
-                "-p",
-                "gpsdr-gps",
-                "--bin",
-                "gpsdr-gps",
-                "-p",
-                "gpsdr-can",
-                "--bin",
-                "gpsdr-can",
-            ])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .status()
-            .expect("running cargo build");
-        assert!(st.success(), "building gpsdrd, gpsdr-gps and gpsdr-can");
-    });
-    (
-        dir.join("gpsdrd"),
-        dir.join("gpsdr-gps"),
-        dir.join("gpsdr-can"),
-    )
-}
-
-/// Reads lines from a child's stream until one contains `what`; returns it. The rest
-/// of the stream is drained in a thread (so the child never blocks on a full pipe).
-pub fn wait_for_line(stream: impl Read + Send + 'static, what: &str) -> String {
-    let mut r = BufReader::new(stream);
-    let mut line = String::new();
-    loop {
-        line.clear();
-        assert!(r.read_line(&mut line).unwrap() > 0, "EOF before {what:?}");
-        if line.contains(what) {
-            break;
-        }
-    }
-    std::thread::spawn(move || {
-        let mut sink = String::new();
-        while r.read_line(&mut sink).is_ok_and(|n| n > 0) {
-            sink.clear();
-        }
-    });
-    line
+    let mut e = workspace_exes(&[
+        ("gpsdr-daemon", "gpsdrd"),
+        ("gpsdr-gps", "gpsdr-gps"),
+        ("gpsdr-can", "gpsdr-can"),
+    ])
+    .into_iter();
+    (e.next().unwrap(), e.next().unwrap(), e.next().unwrap())
 }
 
 /// Sends SIGTERM (the processes' clean exit) and waits.
@@ -197,7 +110,7 @@ impl Drive {
     /// Starts gpsdrd, `gpsdr-can --replay` at `speed` times real time and
     /// `gpsdr-gps --replay`.
     pub fn start(bus: &TestBus, folder: &Path, speed: &str) -> Drive {
-        let (gpsdrd, gps_exe, can_exe) = daemon_exes();
+        let (gpsdrd, _, _) = daemon_exes();
         let cfg = bus.dir.join("gpsdrd.toml");
         // The Hyundai's yaw rate comes on a 0.01 deg/s grid (ESP12). Replayed sensors
         // publish ahead of the drive's clock: exact receive order, as `gpsdr replay`.
@@ -219,32 +132,7 @@ impl Drive {
             .unwrap();
         // The real sensor processes replaying the folder's logs: GPS as fast as the
         // poses take its fixes, CAN at `speed` (the pace).
-        let can_cfg = bus.dir.join("gpsdr-can.toml");
-        std::fs::write(
-            &can_cfg,
-            format!("[can]\nmapping = {:?}\n", folder.join("mapping.toml")),
-        )
-        .unwrap();
-        let can = bus
-            .cmd(&can_exe)
-            .arg("--config")
-            .arg(&can_cfg)
-            .arg("--replay")
-            .arg(folder.join("can.log"))
-            .args(["--speed", speed])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        let gps = bus
-            .cmd(&gps_exe)
-            .arg("--replay")
-            .arg(folder.join("gps.tnmea"))
-            .args(["--speed", "0"])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
+        let (can, gps) = sensor_replays(bus, folder, speed);
         Drive {
             folder: folder.to_owned(),
             daemon,

@@ -20,16 +20,12 @@ use gpsdr_replay::pose_out::{CSV_HEADER, PoseRow, write_csv_row};
 use gpsdr_replay::{ReplayOptions, replay};
 use sha2::{Digest, Sha256};
 
-pub fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
 pub fn golden_dir() -> PathBuf {
-    repo().join("tests/data/golden")
+    gpsdr_test_support::data("golden")
 }
 
 pub fn changes_file() -> PathBuf {
-    repo().join("tests/data/GOLDEN-CHANGES.md")
+    gpsdr_test_support::data("GOLDEN-CHANGES.md")
 }
 
 pub fn sha256_hex(bytes: &[u8]) -> String {

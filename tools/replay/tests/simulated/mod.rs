@@ -1,0 +1,30 @@
+//! A drive folder made by the simulator (the Hyundai), for the replay tests.
+
+use std::path::PathBuf;
+
+/// `scenario` with `seed`, the whole drive or `(from_s, duration_s)` of it, into a fresh
+/// folder under the temporary directory named for `test` and the arguments.
+pub fn simulate(
+    test: &str,
+    scenario: &str,
+    seed: u64,
+    excerpt: Option<(f64, f64)>,
+    tilted: bool,
+) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "gpsdr-{test}-{scenario}-{seed}-{tilted}-{}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    gpsdr_sim::run(&gpsdr_sim::SimArgs {
+        scenario: scenario.into(),
+        seed,
+        out: dir.clone(),
+        car: gpsdr_sim::Car::Hyundai,
+        tilted,
+        from_s: excerpt.map(|e| e.0),
+        duration_s: excerpt.map(|e| e.1),
+    })
+    .unwrap();
+    dir
+}

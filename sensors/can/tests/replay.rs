@@ -12,10 +12,9 @@ mod common;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use common::{csv_rows, ns};
-use gpsdr_ipc_types::gyro::gyro_valid;
+use common::{assert_one_sequence, assert_samples_match_rows, csv_rows, ns};
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
-use gpsdr_ipc_types::wheel::{gear, wheel_valid};
+use gpsdr_ipc_types::wheel::wheel_valid;
 use gpsdr_ipc_types::{Bus, GyroSampleV1, TopicSubscriber, WheelSampleV1};
 use gpsdr_test_support::{Proc, TestBus, data, num};
 
@@ -121,46 +120,22 @@ fn a_candump_log_replays_to_the_datasets_samples_with_one_sequence() {
     assert_eq!(num(&exit, "gyro"), yaw_rows.len() as u64, "{exit}");
     assert_eq!(num(&exit, "wheel"), wheel_rows.len() as u64, "{exit}");
 
+    assert_samples_match_rows(&gyro, &yaw_rows, &wheel, &wheel_rows);
     for (k, (g, row)) in gyro.iter().zip(&yaw_rows).enumerate() {
-        assert_eq!(g.valid_mask, gyro_valid::YAW_RATE);
-        assert_eq!(format!("{:.3}", g.yaw_rate_ccw_dps), row[2], "gyro {k}");
         // The dataset's CSV stamps are the log's: the receive time is the logged one.
         assert_eq!(g.header.t_receive_ns, ns(&row[0]), "gyro {k}");
         assert_eq!(g.header.t_valid_ns, g.header.t_receive_ns, "latency 0");
         assert_eq!((g.header.source, g.header.source_instance), (2, 0));
     }
     for (k, (w, row)) in wheel.iter().zip(&wheel_rows).enumerate() {
-        let got: Vec<String> = w
-            .wheel_speed_mps
-            .iter()
-            .map(|v| format!("{v:.5}"))
-            .collect();
-        assert_eq!(got, row[1..5], "wheel {k}");
         assert_eq!(w.header.t_receive_ns, ns(&row[0]), "wheel {k}");
-        assert_ne!(w.valid_mask & wheel_valid::WHEEL_SPEED, 0);
-        if w.valid_mask & wheel_valid::GEAR != 0 {
-            assert_eq!(w.gear, gear::DRIVE, "the RAV4 minute never reverses");
-        }
     }
     assert!(
         wheel.iter().any(|w| w.valid_mask & wheel_valid::GEAR != 0),
         "the gear frames (0x3BC, 1 Hz) reach the wheel samples"
     );
-    // One sequence over both services, from 0, in receive order.
-    let mut all: Vec<(u64, i64)> = gyro
-        .iter()
-        .map(|m| (m.header.seq, m.header.t_receive_ns))
-        .chain(wheel.iter().map(|m| (m.header.seq, m.header.t_receive_ns)))
-        .collect();
-    all.sort_unstable();
-    for (k, (seq, _)) in all.iter().enumerate() {
-        assert_eq!(*seq, k as u64, "one sequence over gyro and wheel");
-    }
-    assert!(
-        all.windows(2).all(|w| w[0].1 <= w[1].1),
-        "numbered in receive order"
-    );
-    assert_eq!(num(&exit, "next_seq"), all.len() as u64, "{exit}");
+    let n = assert_one_sequence(&gyro, &wheel);
+    assert_eq!(num(&exit, "next_seq"), n as u64, "{exit}");
     // Twice real time, not faster.
     let (a, b) = (&gyro[0].header, &gyro.last().unwrap().header);
     let (data_ns, wall_ns) = (

@@ -11,12 +11,12 @@ use std::io::{BufReader, Write};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use common::{WAIT, csv_rows, ns, receive_samples, spawn};
+use common::{
+    WAIT, assert_one_sequence, assert_samples_match_rows, csv_rows, ns, receive_samples, spawn,
+};
 use gpsdr_decode::candump::CandumpReader;
 use gpsdr_ipc_types::clock::monotonic_now;
-use gpsdr_ipc_types::gyro::gyro_valid;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
-use gpsdr_ipc_types::wheel::{gear, wheel_valid};
 use gpsdr_ipc_types::{Bus, Message};
 use gpsdr_test_support::{TestBus, data, num};
 use gpsdr_vcan_tests::vcan_or_skip;
@@ -142,41 +142,8 @@ fn vcan_gpsdr_can_publishes_the_rav4_samples_and_survives_a_burst() {
     }
     check_header("gyro", &gyro, t0, t1);
     check_header("wheel", &wheel, t0, t1);
-    // One sequence over both services, from 0, in receive order.
-    let mut all: Vec<(u64, i64)> = gyro
-        .iter()
-        .map(|m| (m.header.seq, m.header.t_receive_ns))
-        .chain(wheel.iter().map(|m| (m.header.seq, m.header.t_receive_ns)))
-        .collect();
-    all.sort_unstable();
-    for (k, (seq, _)) in all.iter().enumerate() {
-        assert_eq!(*seq, k as u64, "one sequence over gyro and wheel");
-    }
-    assert!(
-        all.windows(2).all(|w| w[0].1 <= w[1].1),
-        "numbered in receive order"
-    );
-    for (k, (g, row)) in gyro.iter().zip(&yaw_rows).enumerate() {
-        assert_eq!(g.valid_mask, gyro_valid::YAW_RATE);
-        assert_eq!(
-            format!("{:.3}", g.yaw_rate_ccw_dps),
-            row[2],
-            "gyro {k} (t_boot {})",
-            row[0]
-        );
-    }
-    for (k, (w, row)) in wheel.iter().zip(&wheel_rows).enumerate() {
-        let got: Vec<String> = w
-            .wheel_speed_mps
-            .iter()
-            .map(|v| format!("{v:.5}"))
-            .collect();
-        assert_eq!(got, row[1..5], "wheel {k} (t_boot {})", row[0]);
-        assert_ne!(w.valid_mask & wheel_valid::WHEEL_SPEED, 0);
-        if w.valid_mask & wheel_valid::GEAR != 0 {
-            assert_eq!(w.gear, gear::DRIVE, "the RAV4 minute never reverses");
-        }
-    }
+    assert_one_sequence(&gyro, &wheel);
+    assert_samples_match_rows(&gyro, &yaw_rows, &wheel, &wheel_rows);
     // A gap between two frames' receive times is the log's gap, give or take the VM's
     // scheduling: the stamps are the kernel's, so replay pacing shows through.
     let span_ns = gyro.last().unwrap().header.t_receive_ns - gyro[0].header.t_receive_ns;

@@ -5,6 +5,8 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use gpsdr_ipc_types::gyro::gyro_valid;
+use gpsdr_ipc_types::wheel::{gear, wheel_valid};
 use gpsdr_ipc_types::{GyroSampleV1, TopicSubscriber, WheelSampleV1};
 use gpsdr_test_support::{Proc, TestBus, data};
 
@@ -74,4 +76,53 @@ pub fn csv_rows(rel: &str, t0: i64, t1: i64) -> Vec<Vec<String>> {
         .map(|l| l.split(',').map(str::to_owned).collect::<Vec<_>>())
         .filter(|r| (t0..=t1).contains(&ns(&r[0])))
         .collect()
+}
+
+/// The samples carry the values of the dataset's decoded CSV rows (to the CSVs'
+/// printed precision), with their valid bits, and the RAV4 minute never reverses.
+pub fn assert_samples_match_rows(
+    gyro: &[GyroSampleV1],
+    yaw_rows: &[Vec<String>],
+    wheel: &[WheelSampleV1],
+    wheel_rows: &[Vec<String>],
+) {
+    for (k, (g, row)) in gyro.iter().zip(yaw_rows).enumerate() {
+        assert_eq!(g.valid_mask, gyro_valid::YAW_RATE);
+        assert_eq!(
+            format!("{:.3}", g.yaw_rate_ccw_dps),
+            row[2],
+            "gyro {k} (t_boot {})",
+            row[0]
+        );
+    }
+    for (k, (w, row)) in wheel.iter().zip(wheel_rows).enumerate() {
+        let got: Vec<String> = w
+            .wheel_speed_mps
+            .iter()
+            .map(|v| format!("{v:.5}"))
+            .collect();
+        assert_eq!(got, row[1..5], "wheel {k} (t_boot {})", row[0]);
+        assert_ne!(w.valid_mask & wheel_valid::WHEEL_SPEED, 0);
+        if w.valid_mask & wheel_valid::GEAR != 0 {
+            assert_eq!(w.gear, gear::DRIVE, "the RAV4 minute never reverses");
+        }
+    }
+}
+
+/// One sequence over both services, from 0, in receive order; its length.
+pub fn assert_one_sequence(gyro: &[GyroSampleV1], wheel: &[WheelSampleV1]) -> usize {
+    let mut all: Vec<(u64, i64)> = gyro
+        .iter()
+        .map(|m| (m.header.seq, m.header.t_receive_ns))
+        .chain(wheel.iter().map(|m| (m.header.seq, m.header.t_receive_ns)))
+        .collect();
+    all.sort_unstable();
+    for (k, (seq, _)) in all.iter().enumerate() {
+        assert_eq!(*seq, k as u64, "one sequence over gyro and wheel");
+    }
+    assert!(
+        all.windows(2).all(|w| w[0].1 <= w[1].1),
+        "numbered in receive order"
+    );
+    all.len()
 }

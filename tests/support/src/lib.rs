@@ -41,6 +41,18 @@ pub fn data(rel: &str) -> PathBuf {
     repo().join("tests/data").join(rel)
 }
 
+/// The files a simulated drive folder holds (`gpsdr sim --out DIR`, `gpsdr_sim::run`).
+pub const SIM_FOLDER_FILES: [&str; 8] = [
+    "truth.csv",
+    "scenario.toml",
+    "gps.nmea",
+    "gps.tnmea",
+    "can.log",
+    "mapping.toml",
+    "hyundai_can.dbc",
+    "LICENSE.opendbc",
+];
+
 /// True when the environment says this is CI (`CI=true` or `CI=1`): a test whose tool
 /// is missing must then fail, not skip.
 pub fn is_ci() -> bool {

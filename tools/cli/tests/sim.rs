@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+use gpsdr_test_support::SIM_FOLDER_FILES;
+
 fn gpsdr_sim(seed: &str, out: &PathBuf) {
     let st = Command::new(env!("CARGO_BIN_EXE_gpsdr"))
         .args([
@@ -27,15 +29,7 @@ fn gpsdr_sim_writes_the_same_files_for_the_same_seed() {
     let (a, b) = (base.join("a"), base.join("b"));
     gpsdr_sim("3", &a);
     gpsdr_sim("3", &b);
-    for f in [
-        "truth.csv",
-        "scenario.toml",
-        "gps.nmea",
-        "gps.tnmea",
-        "can.log",
-        "mapping.toml",
-        "hyundai_can.dbc",
-    ] {
+    for f in SIM_FOLDER_FILES {
         let x = std::fs::read(a.join(f)).unwrap();
         assert!(x.len() > 100, "{f} is {} bytes", x.len());
         assert_eq!(x, std::fs::read(b.join(f)).unwrap(), "{f}");

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use gpsdr_sim::{Car, SimArgs, run};
+use gpsdr_test_support::SIM_FOLDER_FILES;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("gpsdr-sim-{}-{name}", std::process::id()));
@@ -30,16 +31,7 @@ fn same_seed_gives_identical_files_and_another_seed_does_not() {
         .iter()
         .map(|f| f.file_name().unwrap().to_owned())
         .collect();
-    for f in [
-        "truth.csv",
-        "scenario.toml",
-        "gps.nmea",
-        "gps.tnmea",
-        "can.log",
-        "mapping.toml",
-        "hyundai_can.dbc",
-        "LICENSE.opendbc",
-    ] {
+    for f in SIM_FOLDER_FILES {
         assert!(names.iter().any(|n| n == f), "{f} not written: {names:?}");
     }
     run(&args(5, b.clone())).unwrap();

@@ -86,29 +86,27 @@ fn toyota_yaw_has_the_rav4_offset_and_the_dbc_quantum() {
         "standstill mean {}",
         mean(&ys)
     );
-    let mut values: Vec<f64> = d.yaw_rate.iter().map(|s| s.yaw_rate_dps).collect();
-    values.sort_by(f64::total_cmp);
-    values.dedup();
-    let step = values
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .fold(f64::INFINITY, f64::min);
+    let step = smallest_yaw_step(&d);
     assert!(
         (step - t.can_yaw_toyota.quantum_dps).abs() < 1e-9,
         "step {step}"
     );
-    let h = drive("demo", 3, Car::Hyundai);
-    let mut values: Vec<f64> = h.yaw_rate.iter().map(|s| s.yaw_rate_dps).collect();
-    values.sort_by(f64::total_cmp);
-    values.dedup();
-    let step = values
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .fold(f64::INFINITY, f64::min);
+    let step = smallest_yaw_step(&drive("demo", 3, Car::Hyundai));
     assert!(
         (step - t.can_yaw_hyundai.quantum_dps).abs() < 1e-9,
         "step {step}"
     );
+}
+
+/// The smallest step between two distinct yaw-rate values of the drive (the quantum).
+fn smallest_yaw_step(d: &Drive) -> f64 {
+    let mut values: Vec<f64> = d.yaw_rate.iter().map(|s| s.yaw_rate_dps).collect();
+    values.sort_by(f64::total_cmp);
+    values.dedup();
+    values
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Least-squares slope of (measured - true bias) on the true rate, for rates of one sign.

@@ -91,6 +91,17 @@ impl Run {
         std::thread::sleep(Duration::from_millis(500));
     }
 
+    /// Once it runs, SIGTERM: the exit save is made (asserted), then [`Run::stop`].
+    fn stop_with_exit_save(self) {
+        self.until_running();
+        signal(self.daemon.id(), "TERM");
+        assert!(
+            self.wait_for("calibration saved", Duration::from_secs(20))
+                .is_some()
+        );
+        self.stop();
+    }
+
     fn stop(mut self) {
         for mut p in self.publishers.drain(..) {
             let _ = p.kill();
@@ -188,13 +199,7 @@ fn sigkill_between_fsync_and_rename_keeps_the_old_file_whole() {
         run.wait_for("warm start", Duration::from_secs(20))
             .is_some()
     );
-    run.until_running();
-    signal(run.daemon.id(), "TERM");
-    assert!(
-        run.wait_for("calibration saved", Duration::from_secs(20))
-            .is_some()
-    );
-    run.stop();
+    run.stop_with_exit_save();
     assert!(calibration::load(&cal, "rav4", &mapping_hash()).is_ok());
 }
 
@@ -272,13 +277,7 @@ fn corrupt_or_truncated_files_are_reported_ignored_and_replaced() {
             "{what}: {line}"
         );
         println!("{what}: {line}");
-        run.until_running();
-        signal(run.daemon.id(), "TERM");
-        assert!(
-            run.wait_for("calibration saved", Duration::from_secs(20))
-                .is_some()
-        );
-        run.stop();
+        run.stop_with_exit_save();
         assert!(
             calibration::load(&cal, "rav4", &mapping_hash()).is_ok(),
             "{what}: replaced by a whole file at exit"

@@ -5,7 +5,7 @@
 mod synthetic;
 
 use gpsdr_fusion::{AidingMode, NavConfig, Navigator, OdometerKind};
-use synthetic::{Sensors, leg, ramp, run, simulate};
+use synthetic::{Sensors, leg, ramp, run, simulate, straight};
 
 const PULSES: OdometerKind = OdometerKind::Pulses {
     metres_per_pulse: 0.4203,
@@ -115,15 +115,10 @@ fn odometer_scale_2_percent_learnt_within_0_2_percent_in_5_minutes() {
         metres_per_pulse: 0.4203 * 1.02,
         ..Sensors::default()
     };
-    let legs = [
-        leg(5.0, 0.0, 0.0),
-        ramp(10.0, 0.0, 15.0),
-        leg(90.0, 15.0, 0.0),
-        ramp(20.0, 15.0, 25.0),
-        leg(100.0, 25.0, 0.0),
-        ramp(20.0, 25.0, 12.0),
-        leg(60.0, 12.0, 0.0),
-    ];
+    let legs = straight(
+        5.0,
+        &[(10.0, 15.0, 90.0), (20.0, 25.0, 100.0), (20.0, 12.0, 60.0)],
+    );
     let drive = simulate(&legs, 80.0, &s, 11);
     let mut n = nav(0.01);
     let last = run(&mut n, &drive).pop().unwrap();
@@ -147,19 +142,16 @@ fn in_an_outage_motion_aided_keeps_learning_the_bias_and_conventional_does_not()
         outages: vec![(60.0, 1e9)],
         ..Sensors::default()
     };
-    let legs = [
-        leg(5.0, 0.0, 0.0),
-        ramp(5.0, 0.0, 15.0),
-        leg(50.0, 15.0, 0.0),
-        ramp(5.0, 15.0, 0.0),
-        leg(20.0, 0.0, 0.0),
-        ramp(5.0, 0.0, 15.0),
-        leg(60.0, 15.0, 0.0),
-        ramp(5.0, 15.0, 0.0),
-        leg(20.0, 0.0, 0.0),
-        ramp(5.0, 0.0, 15.0),
-        leg(60.0, 15.0, 0.0),
-    ];
+    let legs = straight(
+        5.0,
+        &[
+            (5.0, 15.0, 50.0),
+            (5.0, 0.0, 20.0),
+            (5.0, 15.0, 60.0),
+            (5.0, 0.0, 20.0),
+            (5.0, 15.0, 60.0),
+        ],
+    );
     let drive = simulate(&legs, 45.0, &s, 13);
     let mut out = Vec::new();
     for mode in [AidingMode::MotionAided, AidingMode::Conventional] {

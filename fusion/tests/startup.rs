@@ -7,7 +7,7 @@ use gpsdr_fusion::pose::UpdateKind;
 use gpsdr_fusion::startup::{BiasInit, Calibration, HeadingInit, PositionInit};
 use gpsdr_fusion::units::heading_diff_deg;
 use gpsdr_fusion::{FusionMode, NavConfig, Navigator, OdometerKind, Pose};
-use synthetic::{Sensors, leg, ramp, run, simulate};
+use synthetic::{Sensors, leg, ramp, run, simulate, straight};
 
 const PULSES: OdometerKind = OdometerKind::Pulses {
     metres_per_pulse: 0.4203,
@@ -157,17 +157,15 @@ fn a_cold_start_underground_says_so() {
 
 fn reversing_drive(s: &Sensors) -> synthetic::Drive {
     // Forward at 8 m/s, stop, reverse 20 s at 2 m/s (GPS course points backwards), stop.
-    let legs = [
-        leg(3.0, 0.0, 0.0),
-        ramp(3.0, 0.0, 8.0),
-        leg(20.0, 8.0, 0.0),
-        ramp(3.0, 8.0, 0.0),
-        leg(2.0, 0.0, 0.0),
-        ramp(2.0, 0.0, -2.0),
-        leg(20.0, -2.0, 0.0),
-        ramp(2.0, -2.0, 0.0),
-        leg(5.0, 0.0, 0.0),
-    ];
+    let legs = straight(
+        3.0,
+        &[
+            (3.0, 8.0, 20.0),
+            (3.0, 0.0, 2.0),
+            (2.0, -2.0, 20.0),
+            (2.0, 0.0, 5.0),
+        ],
+    );
     simulate(&legs, 10.0, s, 11)
 }
 

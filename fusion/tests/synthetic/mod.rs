@@ -54,6 +54,19 @@ pub fn ramp(secs: f64, from_mps: f64, to_mps: f64) -> Leg {
     }
 }
 
+/// A straight drive from a standstill of `still_s`: each `(ramp_s, to_mps, hold_s)` a
+/// linear ramp to `to_mps`, then `hold_s` at it.
+pub fn straight(still_s: f64, steps: &[(f64, f64, f64)]) -> Vec<Leg> {
+    let mut legs = vec![leg(still_s, 0.0, 0.0)];
+    let mut v = 0.0;
+    for &(ramp_s, to_mps, hold_s) in steps {
+        legs.push(ramp(ramp_s, v, to_mps));
+        legs.push(leg(hold_s, to_mps, 0.0));
+        v = to_mps;
+    }
+    legs
+}
+
 #[derive(Clone, Debug)]
 pub struct Sensors {
     pub gyro_bias_dps: f64,

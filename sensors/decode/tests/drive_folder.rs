@@ -11,8 +11,7 @@ use gpsdr_decode::drive_folder::{DriveConfig, DriveError, DriveFolder, DriveInpu
 use gpsdr_decode::truth::{TruthRow, TruthWriter};
 
 fn folder(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gpsdr-decode-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
+    let d = gpsdr_test_support::scratch(&format!("decode-{name}"));
     std::fs::create_dir_all(d.join("dbc")).unwrap();
     let mapping = std::fs::read_to_string(common::data("dbc/toyota_2017_base.mapping.toml"))
         .unwrap()

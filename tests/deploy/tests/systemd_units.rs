@@ -26,10 +26,7 @@ fn systemd_dir() -> PathBuf {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gpsdr-deploy-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    gpsdr_test_support::scratch(&format!("deploy-{name}"))
 }
 
 /// Whether `tool` runs here; a failure under CI=true, a named skip elsewhere.

@@ -1,7 +1,7 @@
 //! What gpsdr's integration tests share, so no test file copies its harness:
 //!
 //! - [`repo`] and [`data`]: the workspace root and a path under `tests/data/`, found from
-//!   this crate's own place in the workspace;
+//!   this crate's own place in the workspace; [`scratch`]: a fresh temporary folder;
 //! - [`TestBus`]: a private iceoryx2 bus (prefix and root) and a scratch folder per test,
 //!   both removed on drop, so parallel tests never share a bus;
 //! - [`Proc`]: a spawned process with its standard error read line by line;
@@ -39,6 +39,15 @@ pub fn repo() -> PathBuf {
 /// A path under the workspace's `tests/data/`.
 pub fn data(rel: &str) -> PathBuf {
     repo().join("tests/data").join(rel)
+}
+
+/// A fresh, empty scratch folder for the test `name` (this process's own: its id is in
+/// the name) under the temporary directory; what was there is removed.
+pub fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gpsdr-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
 }
 
 /// The files a simulated drive folder holds (`gpsdr sim --out DIR`, `gpsdr_sim::run`).

@@ -13,9 +13,7 @@ fn gpsdr() -> PathBuf {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gpsdr-play-nmea-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    gpsdr_test_support::scratch(&format!("play-nmea-{name}"))
 }
 
 const LINES: [&str; 3] = [

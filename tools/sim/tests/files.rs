@@ -20,9 +20,7 @@ fn table() -> SensorTable {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gpsdr-sim-files-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    gpsdr_test_support::scratch(&format!("sim-files-{name}"))
 }
 
 /// `gpsdr sim` into a fresh folder.

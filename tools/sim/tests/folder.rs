@@ -6,9 +6,7 @@ use gpsdr_sim::{Car, SimArgs, run};
 use gpsdr_test_support::SIM_FOLDER_FILES;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gpsdr-sim-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    gpsdr_test_support::scratch(&format!("sim-{name}"))
 }
 
 fn args(seed: u64, out: PathBuf) -> SimArgs {

@@ -7,13 +7,12 @@
 //! Everything here but the binary, the calibration file and the recorder ([`record`],
 //! `gpsdrd --record`) is pure: no IO, no clock, so the tests drive it directly.
 //!
-//! [`drive_messages`] turns a decoded drive folder into the bus messages the sensor
-//! processes would have published, for the in-process equivalence tests.
+//! The daemon depends on no sensor process: what they publish is made by
+//! `gpsdr-messages`, which its equivalence tests feed a drive through.
 
 pub mod calibration;
 pub mod config;
 pub mod convert;
-pub mod drive_messages;
 pub mod feeder;
 pub mod merge;
 pub mod record;

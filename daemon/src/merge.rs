@@ -42,6 +42,18 @@ impl Input {
     }
 }
 
+/// What a sensor process publishes, as the daemon receives it.
+impl From<gpsdr_messages::drive::DriveMessage> for Input {
+    fn from(m: gpsdr_messages::drive::DriveMessage) -> Self {
+        use gpsdr_messages::{Out, drive::DriveMessage};
+        match m {
+            DriveMessage::Can(Out::Gyro(g)) => Input::Gyro(g),
+            DriveMessage::Can(Out::Wheel(w)) => Input::Wheel(w),
+            DriveMessage::Gps(f) => Input::Gps(f),
+        }
+    }
+}
+
 /// A publishing process: (`source`, `source_instance`).
 pub type SourceId = (u16, u16);
 

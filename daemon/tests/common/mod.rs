@@ -7,11 +7,11 @@ pub mod procs;
 use std::path::{Path, PathBuf};
 
 use gpsdr_daemon::convert::{InputAges, core_flags, mode_byte};
-use gpsdr_daemon::drive_messages::DriveMessages;
 use gpsdr_daemon::merge::Input;
 use gpsdr_decode::drive_folder::{DriveConfig, DriveFolder};
 use gpsdr_fusion::Pose;
 use gpsdr_ipc_types::GyroSampleV1;
+use gpsdr_messages::drive::DriveMessages;
 use gpsdr_replay::ReplayOptions;
 
 pub fn rav4() -> PathBuf {
@@ -29,14 +29,13 @@ pub fn replay_poses(dir: &Path) -> (Vec<Pose>, f64) {
     (poses, s.yaw_lsb_dps)
 }
 
-/// The drive's bus messages in publishing order, as the sensor processes publish them.
+/// The drive's bus messages in publishing order, made by the conversion gpsdr-can and
+/// gpsdr-gps publish with (gpsdr-messages).
 pub fn drive_messages(dir: &Path) -> (Vec<Input>, Option<u64>) {
     let folder = DriveFolder::open(dir).unwrap();
-    let mut conv = DriveMessages::default();
-    let out = folder
-        .inputs(DriveConfig::default())
+    let out = DriveMessages::open(&folder, DriveConfig::default())
         .unwrap()
-        .filter_map(|i| conv.push(&i.unwrap()))
+        .map(|m| Input::from(m.unwrap()))
         .collect();
     (out, folder.mapping.pulse_modulus)
 }

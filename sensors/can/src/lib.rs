@@ -29,24 +29,22 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use gpsdr_decode::can_mapping::{CanSample, CarMapping, FrameFit, MappingConfig, Travel};
-use gpsdr_decode::can_monitor::{CanMonitor, MonitorCounts};
-use gpsdr_decode::candump::{CanRecord, Iface as LogIface};
+use gpsdr_decode::can_mapping::{CarMapping, MappingConfig};
+use gpsdr_decode::can_monitor::MonitorCounts;
+use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::clock::monotonic_now;
-use gpsdr_ipc_types::gyro::gyro_valid;
-use gpsdr_ipc_types::header::source;
 use gpsdr_ipc_types::notify::Notifier;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
-use gpsdr_ipc_types::wheel::{gear, wheel_valid};
-use gpsdr_ipc_types::{Bus, GyroSampleV1, HeaderV1, WheelSampleV1};
 use gpsdr_units::time::{MonoTime, Span};
 use socketcan::{CanFilter, CanSocket, Socket, SocketOptions};
 use tracing::{info, warn};
 
 pub use config::Config;
 use gpsdr_ipc_types::bus::SeqCounter;
+/// The conversion gpsdr-can publishes with (in gpsdr-messages, shared with the daemon's tests).
+pub use gpsdr_messages::{CanFrame, Decoder, FrameCounts, Out};
 use record::CanRecorder;
-use rx::{Rx, RxFrame};
+use rx::Rx;
 use wake::{StopRequest, Wake};
 
 /// Loads a mapping and the DBC it names (relative to the mapping file).
@@ -136,16 +134,12 @@ pub fn clock_pair() -> (i64, MonoTime) {
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Counts {
     pub frames: u64,
-    pub error_frames: u64,
-    pub remote_frames: u64,
     pub other_datagrams: u64,
-    pub not_mapped: u64,
-    pub zero_padded: u64,
-    /// Mapped frames not used: a repeated alive counter (stale) or a bad checksum.
-    pub dropped_frames: u64,
+    /// What the decoder counted (error, remote, unmapped, zero-padded, dropped frames,
+    /// direction samples).
+    pub decode: FrameCounts,
     pub wheel_published: u64,
     pub gyro_published: u64,
-    pub directions: u64,
     pub stamps_kernel: u64,
     pub stamps_across_step: u64,
     pub stamps_missing: u64,
@@ -167,15 +161,15 @@ impl Counts {
              stamps_across_step={} stamps_missing={} kernel_drops={} read_errors={} \
              publish_errors={} record_errors={} opens={} open_failures={}",
             self.frames,
-            self.error_frames,
-            self.remote_frames,
+            self.decode.error_frames,
+            self.decode.remote_frames,
             self.other_datagrams,
-            self.not_mapped,
-            self.zero_padded,
-            self.dropped_frames,
+            self.decode.not_mapped,
+            self.decode.zero_padded,
+            self.decode.dropped_frames,
             self.wheel_published,
             self.gyro_published,
-            self.directions,
+            self.decode.directions,
             self.stamps_kernel,
             self.stamps_across_step,
             self.stamps_missing,
@@ -189,147 +183,17 @@ impl Counts {
     }
 }
 
-/// A message to publish.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Out {
-    Wheel(WheelSampleV1),
-    Gyro(GyroSampleV1),
-}
-
-/// Frames to messages through the mapping. Mapped frames are checked by
-/// `gpsdr_decode`'s [`CanMonitor`] first (alive counters, checksums where known,
-/// lost frames): a stale or corrupt frame is counted and not used, as a drive folder's
-/// replay drops it.
-pub struct Decoder {
-    mapping: CarMapping,
-    monitor: CanMonitor,
-    /// The name the frame checks file frames under (they key on the id only).
-    iface: Option<LogIface>,
-    latency: Span,
-    source_instance: u16,
-    gear_hold: Span,
-    last_travel: Option<(MonoTime, Travel)>,
-    samples: Vec<CanSample>,
-}
-
-impl Decoder {
-    pub fn new(mapping: CarMapping, latency: Span, source_instance: u16, gear_hold: Span) -> Self {
-        Decoder {
-            monitor: CanMonitor::new(&mapping),
-            iface: LogIface::new("can"),
-            mapping,
-            latency,
-            source_instance,
-            gear_hold,
-            last_travel: None,
-            samples: Vec::new(),
-        }
-    }
-
-    pub fn mapping(&self) -> &CarMapping {
-        &self.mapping
-    }
-
-    /// What the frame checks counted.
-    pub fn monitor_counts(&self) -> MonitorCounts {
-        self.monitor.counts()
-    }
-
-    fn header(&self, t_rx: MonoTime) -> HeaderV1 {
-        HeaderV1 {
-            t_valid_ns: (t_rx - self.latency).as_ns(),
-            t_receive_ns: t_rx.as_ns(),
-            source: source::CAN_READER,
-            source_instance: self.source_instance,
-            ..HeaderV1::default()
-        }
-    }
-
-    /// Decodes one data frame received at `t_rx`; calls `emit` per message.
-    pub fn frame(
-        &mut self,
-        f: &RxFrame,
-        t_rx: MonoTime,
-        counts: &mut Counts,
-        mut emit: impl FnMut(Out),
-    ) {
-        if f.error {
-            counts.error_frames += 1;
-            return;
-        }
-        if f.remote {
-            counts.remote_frames += 1;
-            return;
-        }
-        let mut samples = std::mem::take(&mut self.samples);
-        let fit = self.mapping.decode(t_rx, f.id, f.data(), &mut samples);
-        match fit {
-            FrameFit::NotMapped => counts.not_mapped += 1,
-            FrameFit::ZeroPadded { .. } => counts.zero_padded += 1,
-            FrameFit::Full => {}
-        }
-        if fit != FrameFit::NotMapped {
-            let checked = self
-                .iface
-                .and_then(|i| CanRecord::new(t_rx, i, f.id, f.extended, f.data()))
-                .is_none_or(|r| self.monitor.check(&r, fit));
-            if !checked {
-                counts.dropped_frames += 1;
-                samples.clear();
-            }
-        }
-        let mut wheel: Option<WheelSampleV1> = None;
-        for s in &samples {
-            match *s {
-                CanSample::YawRate {
-                    yaw_rate_ccw_dps, ..
-                } => emit(Out::Gyro(GyroSampleV1 {
-                    header: self.header(t_rx),
-                    valid_mask: gyro_valid::YAW_RATE,
-                    yaw_rate_ccw_dps,
-                    ..GyroSampleV1::default()
-                })),
-                CanSample::Direction { travel, .. } => {
-                    counts.directions += 1;
-                    self.last_travel = Some((t_rx, travel));
-                }
-                CanSample::WheelSpeeds { speed_mps, .. } => {
-                    let w = wheel.get_or_insert_with(WheelSampleV1::default);
-                    if let [Some(a), Some(b), Some(c), Some(d)] = speed_mps {
-                        w.wheel_speed_mps = [a, b, c, d];
-                        w.valid_mask |= wheel_valid::WHEEL_SPEED;
-                    }
-                }
-                CanSample::WheelPulses { count, .. } => {
-                    let w = wheel.get_or_insert_with(WheelSampleV1::default);
-                    if let [Some(a), Some(b), Some(c), Some(d)] = count {
-                        // Rolling counters: the low 32 bits keep their differences.
-                        w.wheel_pulses = [a as u32, b as u32, c as u32, d as u32];
-                        w.valid_mask |= wheel_valid::WHEEL_PULSES;
-                    }
-                }
-            }
-        }
-        self.samples = samples;
-        if let Some(mut w) = wheel {
-            w.header = self.header(t_rx);
-            if let Some((t, travel)) = self.last_travel
-                && t_rx - t <= self.gear_hold
-            {
-                // The mapping tells reverse from "not reverse": the latter is DRIVE here.
-                let g = match travel {
-                    Travel::Forward => gear::DRIVE,
-                    Travel::Reverse => gear::REVERSE,
-                    Travel::Unknown => gear::UNKNOWN,
-                };
-                if g != gear::UNKNOWN {
-                    w.gear = g;
-                    w.valid_mask |= wheel_valid::GEAR;
-                }
-            }
-            emit(Out::Wheel(w));
-        }
-    }
+/// Decodes one received frame with the shared conversion (gpsdr-messages) and keeps
+/// its counts in `c`.
+pub fn decode_frame(
+    dec: &mut Decoder,
+    f: &CanFrame,
+    t_rx: MonoTime,
+    c: &mut Counts,
+    outs: &mut Vec<Out>,
+) {
+    dec.frame(f, t_rx, |m| outs.push(m));
+    c.decode = dec.counts();
 }
 
 /// Kernel filters for the mapped ids: data frames of exactly those ids.
@@ -685,7 +549,7 @@ fn drain_frames(
         {
             record_failed(c, rec, &e);
         }
-        dec.frame(&f, t_rx, c, |m| outs.push(m));
+        decode_frame(dec, &f.as_frame(), t_rx, c, outs);
     }
     Ok(())
 }
@@ -708,6 +572,10 @@ pub fn load_config(path: Option<&Path>) -> anyhow::Result<Config> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rx::RxFrame;
+    use gpsdr_ipc_types::gyro::gyro_valid;
+    use gpsdr_ipc_types::header::source;
+    use gpsdr_ipc_types::wheel::wheel_valid;
 
     #[test]
     fn kernel_stamps_move_to_the_monotonic_clock_and_steps_fall_back() {
@@ -779,15 +647,13 @@ mod tests {
         let mut c = Counts::default();
         let mut out = Vec::new();
         let t = MonoTime::from_ns(1_000_000_000);
-        d.frame(&frame(0x024, "01FE01D541F980BB"), t, &mut c, |m| {
-            out.push(m)
-        });
-        d.frame(&frame(0x0AA, "25B525B525A0258D"), t, &mut c, |m| {
-            out.push(m)
-        });
-        d.frame(&frame(0x260, "08FFFB0000001884"), t, &mut c, |m| {
-            out.push(m)
-        });
+        for (id, hex) in [
+            (0x024, "01FE01D541F980BB"),
+            (0x0AA, "25B525B525A0258D"),
+            (0x260, "08FFFB0000001884"),
+        ] {
+            decode_frame(&mut d, &frame(id, hex).as_frame(), t, &mut c, &mut out);
+        }
         assert_eq!(out.len(), 2);
         let Out::Gyro(g) = out[0] else {
             panic!("{:?}", out[0])
@@ -812,6 +678,6 @@ mod tests {
             .collect();
         assert_eq!(got, ["8.01667", "8.01667", "7.90556", "7.95833"]);
         assert_eq!(w.valid_mask, wheel_valid::WHEEL_SPEED, "no gear seen yet");
-        assert_eq!(c.not_mapped, 1);
+        assert_eq!(c.decode.not_mapped, 1);
     }
 }

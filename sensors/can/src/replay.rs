@@ -27,8 +27,7 @@ use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
 use gpsdr_pace::{PosePacer, SpeedClock, sleep_unless_stopped, wait_until};
 use tracing::{info, warn};
 
-use crate::rx::RxFrame;
-use crate::{Config, Counts, Decoder, Out, load_mapping, span};
+use crate::{CanFrame, Config, Counts, Decoder, Out, load_mapping, span};
 
 /// How a log is replayed.
 #[derive(Clone, Debug)]
@@ -100,26 +99,13 @@ pub fn replay(
             st.other_iface += 1;
             continue;
         }
-        if r.fd {
+        let Some(f) = CanFrame::from_record(&r) else {
             // The live socket reads classical frames only.
             c.other_datagrams += 1;
             continue;
-        }
-        c.frames += 1;
-        let mut data = [0u8; 8];
-        let n = r.data().len().min(8);
-        data[..n].copy_from_slice(&r.data()[..n]);
-        let f = RxFrame {
-            id: r.id,
-            extended: r.extended,
-            remote: r.remote,
-            error: false,
-            len: n as u8,
-            data,
-            stamp_realtime_ns: None,
-            drops: None,
         };
-        dec.frame(&f, r.t, c, |m| outs.push(m));
+        c.frames += 1;
+        crate::decode_frame(&mut dec, &f, r.t, c, &mut outs);
         for m in outs.drain(..) {
             let t = match &m {
                 Out::Wheel(w) => w.header.t_receive_ns,

@@ -42,6 +42,17 @@ impl RxFrame {
     pub fn data(&self) -> &[u8] {
         &self.data[..usize::from(self.len.min(8))]
     }
+
+    /// The frame as the decoder takes it.
+    pub fn as_frame(&self) -> gpsdr_messages::CanFrame<'_> {
+        gpsdr_messages::CanFrame {
+            id: self.id,
+            extended: self.extended,
+            remote: self.remote,
+            error: self.error,
+            data: self.data(),
+        }
+    }
 }
 
 /// What a read gave.

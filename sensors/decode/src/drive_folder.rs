@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use gpsdr_units::time::MonoTime;
 use thiserror::Error;
 
-use crate::can_mapping::{CanSample, CarMapping, FrameFit, MappingError, Travel};
+use crate::can_mapping::{CanSample, CarMapping, FrameFit, MappingError};
 use crate::can_monitor::{CanMonitor, MonitorCounts, PulseCounts, PulseDelta, PulseTracker};
 
 /// [`PulseTracker::max_pulses_per_s`] for drive folders.
@@ -33,6 +33,7 @@ use crate::gps_fix::GpsFix;
 use crate::gps_log::GpsLogFixes;
 use crate::gps_time::{ValidityClock, ValidityConfig, ValidityCounts};
 use crate::tnmea::TnmeaReadError;
+use crate::travel::TravelHold;
 use crate::truth::{TruthError, TruthRow, read_truth};
 
 /// File names in a drive folder.
@@ -328,7 +329,8 @@ pub struct DriveInputs<'m, C, G> {
     other_iface: u64,
     scratch: Vec<CanSample>,
     pulses: PulseTracker,
-    travel: Travel,
+    /// The direction that signs the pulse deltas (held as every path holds it).
+    travel: TravelHold,
     dropped: u64,
 }
 
@@ -354,7 +356,7 @@ impl<'m, C: BufRead, G: BufRead> DriveInputs<'m, C, G> {
                 mapping.pulse_modulus.unwrap_or(256),
                 DEFAULT_MAX_PULSES_PER_S,
             ),
-            travel: Travel::Unknown,
+            travel: TravelHold::default(),
             dropped: 0,
         };
         d.fill_can()?;
@@ -420,12 +422,12 @@ impl<'m, C: BufRead, G: BufRead> DriveInputs<'m, C, G> {
             }
             for sample in self.scratch.drain(..) {
                 match sample {
-                    CanSample::Direction { travel, .. } => self.travel = travel,
+                    CanSample::Direction { t, travel } => self.travel.set(t, travel),
                     CanSample::WheelPulses { t, count } => {
                         if self.monitor.lost_before_last() > 0 {
                             self.pulses.note_gap();
                         }
-                        if let Some(d) = self.pulses.update(t, count, self.travel) {
+                        if let Some(d) = self.pulses.update(t, count, self.travel.at(t)) {
                             self.can_next.push_back(DriveInput::Pulses(d));
                         }
                     }

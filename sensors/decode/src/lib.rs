@@ -24,5 +24,6 @@ pub mod gps_log;
 pub mod gps_time;
 pub mod nmea_line;
 pub mod tnmea;
+pub mod travel;
 pub mod trusted_file;
 pub mod truth;

@@ -31,14 +31,11 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use gpsdr_decode::gps_epoch::{EpochAssembler, EpochConfig, NmeaCounts};
-use gpsdr_decode::gps_fix::GpsFix;
 use gpsdr_ipc_types::bus::SeqCounter;
 use gpsdr_ipc_types::clock::monotonic_now;
-use gpsdr_ipc_types::gps_fix::gps_fix_valid as v;
-use gpsdr_ipc_types::header::source;
 use gpsdr_ipc_types::notify::Notifier;
 use gpsdr_ipc_types::services::GPS_FIX;
-use gpsdr_ipc_types::{Bus, GpsFixV1, HeaderV1, TopicPublisher};
+use gpsdr_ipc_types::{Bus, GpsFixV1, TopicPublisher};
 use gpsdr_units::time::{MonoTime, Span};
 use tracing::{debug, info, warn};
 
@@ -46,6 +43,9 @@ use baud_probe::{BaudProbe, ProbeCounts};
 pub use config::Config;
 use config::{AUTO_BAUDS, Baud};
 use record::NmeaRecorder;
+
+/// The conversion gpsdr-gps publishes with (in gpsdr-messages, shared with the daemon's tests).
+pub use gpsdr_messages::fix_message;
 
 /// Longest line kept; a longer run of bytes without `\n` is cut here and rejected as too long.
 pub const MAX_LINE_BYTES: usize = 256;
@@ -78,59 +78,6 @@ impl LineSplitter {
         self.t_first = None;
         had
     }
-}
-
-/// The bus message for one assembled fix.
-pub fn fix_message(fix: &GpsFix, latency: Span, source_instance: u16) -> GpsFixV1 {
-    let mut m = GpsFixV1 {
-        header: HeaderV1 {
-            t_valid_ns: (fix.t_receive - latency).as_ns(),
-            t_receive_ns: fix.t_receive.as_ns(),
-            source: source::GPS_READER,
-            source_instance,
-            ..HeaderV1::default()
-        },
-        ..GpsFixV1::default()
-    };
-    let mut mask = 0;
-    if let Some(ns) = fix.utc_unix_ns() {
-        m.utc_ns = ns;
-        mask |= v::UTC;
-    }
-    // A position only with a satellite fix: quality 0 or 6 (the receiver's own dead
-    // reckoning) is not a measurement. The quality field still says what it was.
-    if let (Some(lat), Some(lon), true) = (fix.lat_deg, fix.lon_deg, fix.is_gps_fix()) {
-        m.lat_deg = lat;
-        m.lon_deg = lon;
-        mask |= v::LAT_LON;
-        if let Some(a) = fix.alt_msl_m {
-            m.alt_msl_m = a;
-            mask |= v::ALT_MSL;
-        }
-    }
-    if let Some(s) = fix.speed_mps {
-        m.speed_mps = s.max(0.0);
-        mask |= v::SPEED;
-    }
-    if let Some(c) = fix.course_deg {
-        m.course_deg = c.rem_euclid(360.0);
-        mask |= v::COURSE;
-    }
-    if let Some(h) = fix.hdop {
-        m.hdop = h as f32;
-        mask |= v::HDOP;
-    }
-    if let (Some(a), Some(b)) = (fix.lat_err_1sigma_m, fix.lon_err_1sigma_m) {
-        m.h_err_1sigma_m = a.hypot(b) as f32;
-        mask |= v::H_ERR;
-    }
-    if let Some(n) = fix.satellites_used {
-        m.num_sats_used = n.min(255) as u8;
-        mask |= v::NUM_SATS;
-    }
-    m.fix_quality = fix.quality.map(|q| q.as_digit()).unwrap_or(0);
-    m.valid_mask = mask;
-    m
 }
 
 /// What happened since start, for the status lines.
@@ -510,7 +457,6 @@ pub fn load_config(path: Option<&Path>) -> anyhow::Result<Config> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gpsdr_decode::gps_fix::{FixMode, GgaQuality};
 
     #[test]
     fn lines_carry_the_time_of_their_first_byte() {
@@ -533,56 +479,5 @@ mod tests {
         assert_eq!(got.len(), 2);
         assert!(got.iter().all(|(l, _)| l.len() == MAX_LINE_BYTES));
         assert!(s.reset(), "600 - 512 bytes left over");
-    }
-
-    #[test]
-    fn a_fix_maps_field_by_field_with_validity() {
-        let fix = GpsFix {
-            utc_date: chrono::NaiveDate::from_ymd_opt(2018, 8, 2),
-            utc_time: chrono::NaiveTime::from_hms_milli_opt(16, 14, 48, 300),
-            t_receive: MonoTime::from_ns(5_000_000_000),
-            lat_deg: Some(37.5),
-            lon_deg: Some(-122.25),
-            alt_msl_m: Some(33.5),
-            speed_mps: Some(7.75),
-            course_deg: Some(360.0),
-            hdop: Some(0.9),
-            quality: Some(GgaQuality::Gps),
-            mode: FixMode::ThreeD,
-            satellites_used: Some(11),
-            lat_err_1sigma_m: Some(3.0),
-            lon_err_1sigma_m: Some(4.0),
-            dead_reckoning: false,
-        };
-        let m = fix_message(&fix, Span::from_ms(100), 2);
-        assert_eq!(m.header.t_receive_ns, 5_000_000_000);
-        assert_eq!(m.header.t_valid_ns, 4_900_000_000);
-        assert_eq!(m.header.source, source::GPS_READER);
-        assert_eq!(m.header.source_instance, 2);
-        assert_eq!(m.utc_ns, 1_533_226_488_300_000_000);
-        assert_eq!((m.lat_deg, m.lon_deg, m.alt_msl_m), (37.5, -122.25, 33.5));
-        assert_eq!((m.speed_mps, m.course_deg), (7.75, 0.0));
-        assert_eq!((m.hdop, m.h_err_1sigma_m, m.num_sats_used), (0.9, 5.0, 11));
-        assert_eq!(m.fix_quality, 1);
-        let all = v::UTC
-            | v::LAT_LON
-            | v::ALT_MSL
-            | v::SPEED
-            | v::COURSE
-            | v::HDOP
-            | v::H_ERR
-            | v::NUM_SATS;
-        assert_eq!(m.valid_mask, all);
-
-        let dr = GpsFix {
-            quality: Some(GgaQuality::DeadReckoning),
-            mode: FixMode::NoFix,
-            lat_err_1sigma_m: None,
-            ..fix
-        };
-        let m = fix_message(&dr, Span::ZERO, 0);
-        assert_eq!(m.fix_quality, 6);
-        assert_eq!(m.valid_mask & (v::LAT_LON | v::ALT_MSL | v::H_ERR), 0);
-        assert_eq!((m.lat_deg, m.lon_deg), (0.0, 0.0));
     }
 }

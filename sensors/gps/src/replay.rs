@@ -25,14 +25,14 @@ use anyhow::Context;
 use gpsdr_decode::gps_epoch::EpochConfig;
 use gpsdr_decode::gps_log::GpsLogFixes;
 use gpsdr_decode::gps_time::ValidityConfig;
+use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::bus::SeqCounter;
 use gpsdr_ipc_types::services::GPS_FIX;
-use gpsdr_ipc_types::{Bus, GpsFixV1};
 use gpsdr_pace::{PosePacer, SpeedClock, sleep_unless_stopped, wait_until};
-use gpsdr_units::time::{Latency, Span};
+use gpsdr_units::time::Latency;
 use tracing::{info, warn};
 
-use crate::{Config, fix_message, span};
+use crate::{Config, span};
 
 /// At the end, leave once the daemon made no pose for this long (see [`PosePacer::drain`]).
 const END_IDLE: Duration = Duration::from_millis(300);
@@ -112,13 +112,10 @@ pub fn replay(
     let mut keys: Vec<i64> = Vec::new();
     let mut stopped = false;
     while let Some(t) = log.next_fix().context("reading the replay log")? {
-        let Some(t_valid) = t.t_valid else {
+        let Some(m) = gpsdr_messages::gps::timed_fix_message(&t, cfg.source_instance) else {
             stats.fixes_without_time += 1;
             continue;
         };
-        let mut m: GpsFixV1 = fix_message(&t.fix, Span::ZERO, cfg.source_instance);
-        m.header.t_valid_ns = t_valid.as_ns();
-        m.header.t_receive_ns = t.t_available.as_ns();
         let key = m.header.t_receive_ns;
         if !clock.hold(key, &stop) {
             stopped = true;

@@ -1,5 +1,5 @@
 //! The benchmark's sensor publisher: a drive folder's gyro, wheel and GPS messages (the
-//! bus messages `gpsdr-drive-pub` makes of it, `gpsdr_daemon::drive_messages`), sent on
+//! bus messages gpsdr-can and gpsdr-gps would publish of it, `gpsdr_messages::drive`), sent on
 //! their own schedule: the first `prime_s` of the drive at `prime_speed` times real time
 //! (the car's start, so the measurement sees a moving car), then real time, each message
 //! on an absolute deadline (100 Hz gyro). Over iceoryx2 (gpsdr's services, the table's
@@ -13,11 +13,11 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
-use gpsdr_daemon::drive_messages::DriveMessages;
 use gpsdr_daemon::merge::Input;
 use gpsdr_decode::drive_folder::{DriveConfig, DriveFolder};
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL, GPS_FIX};
 use gpsdr_ipc_types::{GpsFixV1, GyroSampleV1, WheelSampleV1};
+use gpsdr_messages::drive::DriveMessages;
 
 use crate::bytes::as_bytes;
 use crate::clock::{mono_ns, s_to_ns, sleep_until};
@@ -92,7 +92,6 @@ impl Sink {
 /// measurement window, CLOCK_MONOTONIC ns) first and `done gyro=.. wheel=.. gps=..` last.
 pub fn run(sink: Sink, o: &PubOptions) -> Result<()> {
     let folder = DriveFolder::open(&o.drive).with_context(|| format!("{}", o.drive.display()))?;
-    let mut conv = DriveMessages::default();
     let prime_ns = s_to_ns(o.prime_s);
     let t_start = mono_ns() + 50_000_000;
     let t_real = t_start + (prime_ns as f64 / o.prime_speed) as i64;
@@ -107,10 +106,8 @@ pub fn run(sink: Sink, o: &PubOptions) -> Result<()> {
     let (mut n_gyro, mut n_wheel, mut n_gps) = (0u64, 0u64, 0u64);
     let mut t0: Option<i64> = None;
     let mut ended = true;
-    for input in folder.inputs(DriveConfig::default())? {
-        let Some(mut msg) = conv.push(&input.context("reading the drive")?) else {
-            continue;
-        };
+    for m in DriveMessages::open(&folder, DriveConfig::default())? {
+        let mut msg = Input::from(m.context("reading the drive")?);
         let t = msg.header().t_receive_ns;
         let d = t - *t0.get_or_insert(t);
         let due = if d < prime_ns {

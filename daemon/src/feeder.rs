@@ -2,7 +2,7 @@
 //! `gpsdrd` wraps it in IO; the tests run it without any.
 
 use gpsdr_fusion::startup::BiasInit;
-use gpsdr_fusion::{AidingMode, MonoTime, NavConfig, Navigator, OdometerKind, Pose};
+use gpsdr_fusion::{MonoTime, Navigator, Pose};
 use gpsdr_ipc_types::header::source;
 use gpsdr_ipc_types::pose::pose_flags;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL, GPS_FIX};
@@ -12,22 +12,8 @@ use gpsdr_ipc_types::{HeaderV1, PoseV1, SensorCountersV1, StatusV1};
 use crate::convert::{InputAges, WheelConverter, gps_input, gyro_input, mode_byte, pose_message};
 use crate::merge::Input;
 
-/// The core's configuration for a car with a CAN yaw rate, as `gpsdr replay` builds it.
-pub fn nav_config(
-    mode: AidingMode,
-    yaw_lsb_dps: f64,
-    pulse_modulus: Option<u64>,
-    metres_per_pulse: f64,
-) -> NavConfig {
-    let odometer = if pulse_modulus.is_some() {
-        OdometerKind::Pulses { metres_per_pulse }
-    } else {
-        OdometerKind::Speed
-    };
-    let mut cfg = NavConfig::can_yaw_rate(yaw_lsb_dps, odometer);
-    cfg.mode = mode;
-    cfg
-}
+/// The core's configuration for a car with a CAN yaw rate (the one `gpsdr replay` uses).
+pub use gpsdr_core_input::nav_config;
 
 fn span_ns(d: core::time::Duration) -> i64 {
     i64::try_from(d.as_nanos()).unwrap_or(i64::MAX)

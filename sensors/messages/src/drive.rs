@@ -78,7 +78,7 @@ impl DriveMessages {
     pub fn open(folder: &DriveFolder, cfg: DriveConfig) -> Result<Self, DriveError> {
         Ok(DriveMessages {
             can: CandumpReader::new(open(&folder.dir.join(CAN_LOG))?),
-            gps: GpsLogFixes::new(open(&folder.gps_path)?, cfg.epoch, cfg.validity.clone()),
+            gps: GpsLogFixes::new(open(&folder.gps_path)?, cfg.epoch, cfg.validity),
             decoder: Decoder::new(folder.mapping.clone(), Span::ZERO, 0, DEFAULT_GEAR_HOLD),
             can_iface: cfg.can_iface,
             next_can: VecDeque::new(),

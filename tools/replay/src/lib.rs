@@ -2,13 +2,14 @@
 //!
 //! [`replay()`] reads a drive folder (docs/FORMATS.md) through `gpsdr-decode`, exactly
 //! as the live sensors decode their bytes, turns the decoded samples into the core's
-//! inputs ([`adapter`]), feeds them to `gpsdr_fusion::Navigator` in receive order, and
+//! inputs (`gpsdr_core_input::decoded`, re-exported as [`adapter`]), feeds them to `gpsdr_fusion::Navigator` in receive order, and
 //! hands every pose to the caller. [`eval`] compares poses with the drive's truth;
 //! [`wheel_yaw_check`] measures a car's rear-wheel yaw rate against its gyro.
 //! Deterministic: the same folder gives the same poses, bit for bit.
 #![forbid(unsafe_code)]
 
-pub mod adapter;
+/// The decoded samples to the core's inputs (in gpsdr-core-input, shared with gpsdrd).
+pub use gpsdr_core_input::decoded as adapter;
 pub mod eval;
 pub mod pose_out;
 pub mod replay;

@@ -1,11 +1,11 @@
 //! `replay`: a drive folder through the decoder, the adapter and the core, in receive
 //! order, with software GPS outages.
 
-use crate::adapter::{Adapter, AdapterCounts, CoreInput};
+use gpsdr_core_input::{Adapter, AdapterCounts, CoreInput};
 use gpsdr_decode::drive_folder::{
     DriveConfig, DriveCounts, DriveError, DriveFolder, DriveInput, load_mapping,
 };
-use gpsdr_fusion::{AidingMode, MonoTime, NavConfig, Navigator, OdometerKind, Pose};
+use gpsdr_fusion::{AidingMode, MonoTime, NavConfig, Navigator, Pose};
 use std::path::{Path, PathBuf};
 
 /// A software GPS outage: fixes valid in `[start_s, end_s)` seconds after the drive's
@@ -141,15 +141,12 @@ fn yaw_lsb(folder: &DriveFolder, cfg: &DriveConfig) -> Result<f64, ReplayError> 
 
 /// The core's configuration for this car.
 pub fn nav_config(folder: &DriveFolder, opts: &ReplayOptions, yaw_lsb_dps: f64) -> NavConfig {
-    let odometer = if folder.mapping.pulse_modulus.is_some() {
-        OdometerKind::Pulses {
-            metres_per_pulse: opts.metres_per_pulse,
-        }
-    } else {
-        OdometerKind::Speed
-    };
-    let mut cfg = NavConfig::can_yaw_rate(yaw_lsb_dps, odometer);
-    cfg.mode = opts.mode;
+    let mut cfg = gpsdr_core_input::nav_config(
+        opts.mode,
+        yaw_lsb_dps,
+        folder.mapping.pulse_modulus,
+        opts.metres_per_pulse,
+    );
     cfg.wheel_yaw = opts.track_m.map(gpsdr_fusion::config::WheelYawConfig::new);
     if opts.naive_bias {
         cfg.gyro.bias_sigma_dps = 1e-12;

@@ -1,20 +1,21 @@
-//! Decoded samples to the core's inputs: the one place where a car's CAN signals
-//! become gyro and odometer samples.
+//! A drive folder's decoded samples to the core's inputs (`gpsdr replay`).
 //!
 //! - yaw rate (already counter-clockwise deg/s, from the mapping's sign) -> gyro sample;
 //! - pulse deltas (signed by direction by the decoder) -> odometer pulses, the rear axle
 //!   preferred; when the car has pulses, its wheel speeds are not used for distance;
-//! - wheel speeds (unsigned as the car sends them) -> signed by the last direction
-//!   signal -> odometer speed, rear axle preferred;
+//! - wheel speeds (unsigned as the car sends them) -> signed by the direction held by
+//!   [`TravelHold`] -> odometer speed, rear axle preferred;
 //! - a GPS fix with a time of validity -> the core's fix. Fixes before the UTC-to-clock
 //!   mapping is known have no time of validity and are skipped (counted).
 
-use gpsdr_decode::can_mapping::{CanSample, Travel};
+use gpsdr_decode::can_mapping::CanSample;
 use gpsdr_decode::can_monitor::PulseDelta;
 use gpsdr_decode::drive_folder::{DriveInput, TimedFix};
 use gpsdr_decode::gps_fix::{GgaQuality, GpsFix as DecodedFix};
-use gpsdr_fusion::wheels::{Wheels, pulses_reading, speed_reading};
+use gpsdr_decode::travel::TravelHold;
 use gpsdr_fusion::{GpsFix, GpsQuality, GyroSample, OdometerSample};
+
+use crate::odometer::{pulse_odometer, speed_odometer, travel_sign};
 
 /// One input for the core.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,17 +46,8 @@ pub struct Adapter {
     pulses: bool,
     /// Pass the rear wheel speeds on (the core's differential yaw rate is on).
     rear_wheels: bool,
-    travel: Option<Travel>,
+    travel: TravelHold,
     counts: AdapterCounts,
-}
-
-fn wheels<T: Copy>(v: [Option<T>; 4], f: impl Fn(T) -> f64) -> Wheels<f64> {
-    Wheels {
-        front_left: v[0].map(&f),
-        front_right: v[1].map(&f),
-        rear_left: v[2].map(&f),
-        rear_right: v[3].map(&f),
-    }
 }
 
 /// The core's GPS quality from a decoded fix. RMC status is not kept by the decoder as
@@ -149,13 +141,10 @@ impl Adapter {
                     raw: yaw_rate_ccw_dps,
                 }));
             }
-            CanSample::Direction { travel, .. } => self.travel = Some(travel),
+            CanSample::Direction { t, travel } => self.travel.set(t, travel),
             CanSample::WheelSpeeds { t, speed_mps } => {
-                let sign = if self.travel == Some(Travel::Reverse) {
-                    -1.0
-                } else {
-                    1.0
-                };
+                let reversing = self.travel.reversing(t);
+                let sign = travel_sign(reversing);
                 if self.rear_wheels
                     && let (Some(l), Some(r)) = (speed_mps[2], speed_mps[3])
                 {
@@ -165,12 +154,9 @@ impl Adapter {
                     self.counts.speeds_unused += 1;
                     return;
                 }
-                if let Some(reading) = speed_reading(&wheels(speed_mps, |v| sign * v.abs())) {
+                if let Some(o) = speed_odometer(t, speed_mps, reversing) {
                     self.counts.odometer += 1;
-                    out.push(CoreInput::Odometer(OdometerSample {
-                        t_valid: t,
-                        reading,
-                    }));
+                    out.push(CoreInput::Odometer(o));
                 }
             }
             CanSample::WheelPulses { .. } => {}
@@ -178,12 +164,9 @@ impl Adapter {
     }
 
     fn pulse_delta(&mut self, p: &PulseDelta, out: &mut Vec<CoreInput>) {
-        if let Some(reading) = pulses_reading(&wheels(p.delta, |d| d as f64)) {
+        if let Some(o) = pulse_odometer(p.t, p.delta) {
             self.counts.odometer += 1;
-            out.push(CoreInput::Odometer(OdometerSample {
-                t_valid: p.t,
-                reading,
-            }));
+            out.push(CoreInput::Odometer(o));
         }
     }
 }

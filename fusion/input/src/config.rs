@@ -1,0 +1,23 @@
+//! The core's configuration for a car with a CAN yaw rate: `gpsdr replay` and gpsdrd
+//! build it here, so both run the same filters.
+
+use gpsdr_fusion::{AidingMode, NavConfig, OdometerKind};
+
+/// `yaw_lsb_dps`: the yaw rate's quantisation step (0: continuous); `pulse_modulus`: the
+/// mapping's pulse counter modulus (`None`: the car gives wheel speeds only);
+/// `metres_per_pulse`: the distance per pulse assumed at start.
+pub fn nav_config(
+    mode: AidingMode,
+    yaw_lsb_dps: f64,
+    pulse_modulus: Option<u64>,
+    metres_per_pulse: f64,
+) -> NavConfig {
+    let odometer = if pulse_modulus.is_some() {
+        OdometerKind::Pulses { metres_per_pulse }
+    } else {
+        OdometerKind::Speed
+    };
+    let mut cfg = NavConfig::can_yaw_rate(yaw_lsb_dps, odometer);
+    cfg.mode = mode;
+    cfg
+}

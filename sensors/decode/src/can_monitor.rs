@@ -16,7 +16,9 @@
 //!   delta is the forward difference modulo that, signed by the direction; a gap long
 //!   enough to hide a whole wrap is declared a gap, an implausible jump (or a count
 //!   going down while the car drives forward) a reset.
-//! - **Kernel stamps** ([`RealtimeToMono`]).
+//!
+//! Kernel receive stamps are moved to the monotonic clock where they are read, by
+//! `gpsdr_can::receive_time` (docs/time.md).
 
 use gpsdr_units::time::{MonoTime, Span};
 
@@ -357,57 +359,6 @@ impl PulseTracker {
     }
 }
 
-/// Kernel `SO_TIMESTAMP(NS)` stamps are `CLOCK_REALTIME`, which NTP or the user can
-/// step. Each frame's stamp is moved to the monotonic base with the offset between the
-/// two clocks read back to back when the frame is read; a change of that offset by
-/// more than `step_threshold` is a step. A frame stamped before a step maps outside
-/// `[now - max_age, now]`: it is then given the read time (and counted).
-#[derive(Clone, Debug)]
-pub struct RealtimeToMono {
-    pub step_threshold: Span,
-    pub max_age: Span,
-    offset_ns: Option<i64>,
-    pub steps: u64,
-    pub clamped: u64,
-}
-
-impl Default for RealtimeToMono {
-    fn default() -> Self {
-        RealtimeToMono {
-            step_threshold: Span::from_ms(5),
-            max_age: Span::from_ms(1000),
-            offset_ns: None,
-            steps: 0,
-            clamped: 0,
-        }
-    }
-}
-
-impl RealtimeToMono {
-    /// `stamp_realtime_ns`: the kernel's stamp; `now_realtime_ns` and `now_mono`: the
-    /// two clocks read together just after the frame was read.
-    pub fn convert(
-        &mut self,
-        stamp_realtime_ns: i64,
-        now_realtime_ns: i64,
-        now_mono: MonoTime,
-    ) -> MonoTime {
-        let off = now_mono.as_ns() - now_realtime_ns;
-        if let Some(prev) = self.offset_ns
-            && (off - prev).abs() > self.step_threshold.as_ns()
-        {
-            self.steps += 1;
-        }
-        self.offset_ns = Some(off);
-        let t = MonoTime::from_ns(stamp_realtime_ns + off);
-        if t > now_mono || now_mono - t > self.max_age {
-            self.clamped += 1;
-            return now_mono;
-        }
-        t
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -553,22 +504,5 @@ mod tests {
         assert_eq!(d.delta[0], Some(3), "counting on from the reset");
         let c = p.counts();
         assert_eq!((c.deltas, c.wraps, c.gaps, c.resets), (5, 1, 1, 3));
-    }
-
-    #[test]
-    fn realtime_steps_are_detected_and_old_stamps_clamped() {
-        let mut c = RealtimeToMono::default();
-        let rt0 = 1_700_000_000_000_000_000i64;
-        let mono = |ms: i64| MonoTime::from_ns(5_000_000_000 + ms * 1_000_000);
-        // Stamped 1 ms before the read.
-        assert_eq!(c.convert(rt0 - 1_000_000, rt0, mono(0)), mono(-1));
-        // The realtime clock steps back 2 s; a frame stamped before the step.
-        let rt = rt0 + 10_000_000 - 2_000_000_000;
-        assert_eq!(c.convert(rt0 + 9_000_000, rt, mono(10)), mono(10));
-        assert_eq!(
-            c.convert(rt + 19_000_000, rt + 20_000_000, mono(30)),
-            mono(29)
-        );
-        assert_eq!((c.steps, c.clamped), (1, 1));
     }
 }

@@ -11,7 +11,7 @@
 use gpsdr_decode::can_mapping::CanSample;
 use gpsdr_decode::can_monitor::PulseDelta;
 use gpsdr_decode::drive_folder::{DriveInput, TimedFix};
-use gpsdr_decode::gps_fix::{GgaQuality, GpsFix as DecodedFix};
+use gpsdr_decode::gps_fix::{GgaQuality, ReceiverFix};
 use gpsdr_decode::travel::TravelHold;
 use gpsdr_fusion::{GpsFix, GpsQuality, GyroSample, OdometerSample};
 
@@ -53,7 +53,7 @@ pub struct Adapter {
 /// The core's GPS quality from a decoded fix. RMC status is not kept by the decoder as
 /// such: a fix it reports as a 2-D or 3-D GPS fix had RMC status A (or no RMC), so
 /// that stands for it.
-pub fn quality(f: &DecodedFix) -> GpsQuality {
+pub fn quality(f: &ReceiverFix) -> GpsQuality {
     let gga_quality = match f.quality {
         None | Some(GgaQuality::Invalid) => 0,
         Some(GgaQuality::Gps) => 1,

@@ -29,7 +29,7 @@ use crate::can_monitor::{CanMonitor, MonitorCounts, PulseCounts, PulseDelta, Pul
 pub const DEFAULT_MAX_PULSES_PER_S: f64 = 2000.0;
 use crate::candump::{CandumpCounts, CandumpReadError, CandumpReader};
 use crate::gps_epoch::{EpochConfig, NmeaCounts};
-use crate::gps_fix::GpsFix;
+use crate::gps_fix::ReceiverFix;
 use crate::gps_log::GpsLogFixes;
 use crate::gps_time::{ValidityClock, ValidityConfig, ValidityCounts};
 use crate::tnmea::TnmeaReadError;
@@ -99,7 +99,7 @@ pub struct DriveConfig {
 /// A GPS fix with its times on the receive clock.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TimedFix {
-    pub fix: GpsFix,
+    pub fix: ReceiverFix,
     /// Time of validity on the receive clock, once the UTC offset is estimated.
     pub t_valid: Option<MonoTime>,
     /// When the epoch closed: when a live reader would publish the fix.

@@ -1,4 +1,4 @@
-//! NMEA epoch assembly: lines in, one [`GpsFix`] per receiver cycle out.
+//! NMEA epoch assembly: lines in, one [`ReceiverFix`] per receiver cycle out.
 //!
 //! A receiver sends a burst of sentences once per cycle. gpsdr keeps its own epoch
 //! state (the `nmea` crate's stateful parser lets RMC overwrite GGA's fix type) and
@@ -19,7 +19,7 @@ use nmea::ParseResult;
 use nmea::sentences::rmc::RmcStatusOfFix;
 use nmea::sentences::{FaaMode, GgaData, GllData, GsaData, GstData, RmcData};
 
-use crate::gps_fix::{FixMode, GgaQuality, GpsFix};
+use crate::gps_fix::{FixMode, GgaQuality, ReceiverFix};
 use crate::nmea_line::{self, Line, LineReject};
 
 /// How epochs are delimited.
@@ -132,7 +132,7 @@ pub struct EpochAssembler {
     learned_end: Option<CycleKey>,
     candidate_end: Option<CycleKey>,
     streak: u32,
-    ready: VecDeque<GpsFix>,
+    ready: VecDeque<ReceiverFix>,
     counts: NmeaCounts,
 }
 
@@ -162,7 +162,7 @@ impl EpochAssembler {
     }
 
     /// The next assembled fix, oldest first.
-    pub fn next_fix(&mut self) -> Option<GpsFix> {
+    pub fn next_fix(&mut self) -> Option<ReceiverFix> {
         self.ready.pop_front()
     }
 
@@ -390,7 +390,7 @@ fn valid_hdop(h: Option<f32>) -> Option<f64> {
     h.map(f64::from).filter(|h| *h > 0.0 && *h < 99.0)
 }
 
-fn build_fix(p: Partial) -> GpsFix {
+fn build_fix(p: Partial) -> ReceiverFix {
     let quality = p
         .gga
         .as_ref()
@@ -468,7 +468,7 @@ fn build_fix(p: Partial) -> GpsFix {
         .and_then(|g| g.fix_satellites)
         .or((p.gsa.is_some()).then_some(p.gsa_sats));
 
-    GpsFix {
+    ReceiverFix {
         utc_date: p.date,
         utc_time: p.time,
         t_receive: p.t_first_rx,

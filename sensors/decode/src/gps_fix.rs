@@ -70,12 +70,12 @@ pub enum FixMode {
     ThreeD = 3,
 }
 
-/// One receiver cycle, assembled from its GGA, RMC, GSA, VTG, GST, GLL and ZDA.
+/// A receiver's fix: one receiver cycle, assembled from its GGA, RMC, GSA, VTG, GST, GLL and ZDA.
 ///
 /// Fields a cycle did not carry are `None`; there is no NaN. Whether the cycle is a
-/// usable GPS fix is [`GpsFix::is_gps_fix`], not the presence of a position.
+/// usable GPS fix is [`ReceiverFix::is_gps_fix`], not the presence of a position.
 #[derive(Clone, Debug, PartialEq)]
-pub struct GpsFix {
+pub struct ReceiverFix {
     /// UTC date (RMC, else ZDA).
     pub utc_date: Option<NaiveDate>,
     /// UTC time of day of validity (GGA, else RMC, GLL, GST).
@@ -106,7 +106,7 @@ pub struct GpsFix {
     pub dead_reckoning: bool,
 }
 
-impl GpsFix {
+impl ReceiverFix {
     /// A usable satellite fix: a position and mode 2D or 3D. The mode is "no fix"
     /// whenever the receiver marks the cycle as dead reckoning, manual or simulated.
     pub fn is_gps_fix(&self) -> bool {

@@ -28,7 +28,7 @@ use std::collections::VecDeque;
 use chrono::NaiveDate;
 use gpsdr_units::time::{Latency, MonoTime, Span};
 
-use crate::gps_fix::GpsFix;
+use crate::gps_fix::ReceiverFix;
 
 const DAY_NS: i64 = 86_400_000_000_000;
 
@@ -170,7 +170,7 @@ impl ValidityClock {
 
     /// The fix's UTC in Unix ns; without a date, the last date seen (or, if none yet,
     /// a time-of-day frame that counts midnights), so GGA-only streams work too.
-    fn utc_ns(&mut self, fix: &GpsFix) -> Option<i64> {
+    fn utc_ns(&mut self, fix: &ReceiverFix) -> Option<i64> {
         if let Some(date) = fix.utc_date {
             self.last_date = Some(date);
             return fix.utc_unix_ns();
@@ -192,7 +192,7 @@ impl ValidityClock {
 
     /// Learns from one fix (if it is a satellite fix) and returns its time of validity
     /// on the receive clock (`None` without a UTC time or before the first sample).
-    pub fn stamp(&mut self, fix: &GpsFix) -> Option<MonoTime> {
+    pub fn stamp(&mut self, fix: &ReceiverFix) -> Option<MonoTime> {
         let Some(utc) = self.utc_ns(fix) else {
             self.counts.no_utc += 1;
             return None;

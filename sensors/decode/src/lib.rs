@@ -1,6 +1,6 @@
 //! # gpsdr-decode: sensor bytes to samples, shared by replay and the live sensors
 //!
-//! - NMEA 0183 lines to one [`gps_fix::GpsFix`] per receiver cycle ([`gps_epoch`]).
+//! - NMEA 0183 lines to one [`gps_fix::ReceiverFix`] per receiver cycle ([`gps_epoch`]).
 //! - CAN frames to wheel, yaw-rate and direction samples through a DBC file and a
 //!   per-car mapping ([`can_signal`], [`can_mapping`]).
 //! - The log formats: candump `-l` text ([`candump`]) and timestamped NMEA ([`tnmea`]);

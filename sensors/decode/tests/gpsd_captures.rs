@@ -10,7 +10,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use gpsdr_decode::gps_epoch::{EpochAssembler, EpochConfig};
-use gpsdr_decode::gps_fix::GpsFix;
+use gpsdr_decode::gps_fix::ReceiverFix;
 use gpsdr_units::time::MonoTime;
 use serde_json::Value;
 
@@ -86,7 +86,7 @@ fn read_chk(path: &Path) -> BTreeMap<u32, GpsdEpoch> {
     out
 }
 
-fn assemble(path: &Path) -> (Vec<GpsFix>, EpochAssembler) {
+fn assemble(path: &Path) -> (Vec<ReceiverFix>, EpochAssembler) {
     let bytes = std::fs::read(path).unwrap();
     let mut a = EpochAssembler::new(EpochConfig::default());
     let mut fixes = Vec::new();
@@ -121,10 +121,14 @@ fn fmt_tod(ms: u32) -> String {
     )
 }
 
-fn compare(capture: &str, fixes: &[GpsFix], gpsd: &BTreeMap<u32, GpsdEpoch>) -> (Vec<Diff>, usize) {
+fn compare(
+    capture: &str,
+    fixes: &[ReceiverFix],
+    gpsd: &BTreeMap<u32, GpsdEpoch>,
+) -> (Vec<Diff>, usize) {
     let mut diffs = Vec::new();
     let mut checked = 0;
-    let ours: BTreeMap<u32, &GpsFix> = fixes
+    let ours: BTreeMap<u32, &ReceiverFix> = fixes
         .iter()
         .filter_map(|f| Some((f.time_of_day_ms()?, f)))
         .collect();

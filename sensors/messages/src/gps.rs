@@ -1,7 +1,7 @@
 //! An assembled receiver fix -> `gpsdr.GpsFix.v1`.
 
 use gpsdr_decode::drive_folder::TimedFix;
-use gpsdr_decode::gps_fix::GpsFix as ReceiverFix;
+use gpsdr_decode::gps_fix::ReceiverFix;
 use gpsdr_ipc_types::gps_fix::gps_fix_valid as v;
 use gpsdr_ipc_types::header::source;
 use gpsdr_ipc_types::{GpsFixV1, HeaderV1};

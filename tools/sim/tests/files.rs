@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use gpsdr_decode::can_mapping::{CanSample, CarMapping, FrameFit, MappingConfig};
 use gpsdr_decode::candump::CandumpReader;
 use gpsdr_decode::gps_epoch::{EpochAssembler, EpochConfig};
-use gpsdr_decode::gps_fix::GpsFix;
+use gpsdr_decode::gps_fix::ReceiverFix;
 use gpsdr_decode::tnmea::TnmeaReader;
 use gpsdr_sim::geo::{Ellipsoid, wrap_180};
 use gpsdr_sim::table::InitialBias;
@@ -126,7 +126,7 @@ fn read_can(dir: &Path) -> (Can, CarMapping) {
 }
 
 /// GPS epochs from the folder (gps.nmea and gps.tnmea carry the same sentences).
-fn read_gps(dir: &Path) -> Vec<GpsFix> {
+fn read_gps(dir: &Path) -> Vec<ReceiverFix> {
     let plain = std::fs::read_to_string(dir.join("gps.nmea")).unwrap();
     let timed = std::fs::read(dir.join("gps.tnmea")).unwrap();
     let mut r = TnmeaReader::new(&timed[..]);

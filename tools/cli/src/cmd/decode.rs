@@ -11,7 +11,7 @@ use gpsdr_decode::can_monitor::{CanMonitor, PulseTracker};
 use gpsdr_decode::candump::CandumpReader;
 use gpsdr_decode::drive_folder::{DEFAULT_MAX_PULSES_PER_S, load_mapping};
 use gpsdr_decode::gps_epoch::{EpochAssembler, EpochConfig};
-use gpsdr_decode::gps_fix::GpsFix;
+use gpsdr_decode::gps_fix::ReceiverFix;
 use gpsdr_decode::gps_time::{ValidityClock, ValidityConfig};
 use gpsdr_decode::tnmea::TnmeaReader;
 use gpsdr_fusion::time::{Latency, MonoTime, Span};
@@ -117,7 +117,7 @@ impl Progress {
     }
 }
 
-fn fix_json(f: &GpsFix, timed: bool, t_valid: Option<MonoTime>) -> Value {
+fn fix_json(f: &ReceiverFix, timed: bool, t_valid: Option<MonoTime>) -> Value {
     let mut v = json!({
         "class": "fix",
         "utc": f.utc().map(|u| u.and_utc().format("%Y-%m-%dT%H:%M:%S%.3fZ").to_string())

@@ -16,7 +16,8 @@
 //! The offset estimate cannot tell the clock offset from the receiver's output latency:
 //! both move `d` the same way. The latency is therefore configured per receiver
 //! ([`ValidityConfig::latency`], by default 0.2 s: the median latency of the u-blox M8
-//! on the comma2k19 RAV4 minute, ../shared/data/README.md), and
+//! on comma.ai's comma2k19 RAV4 minute, MIT licence: tests/data/rav4 and its
+//! LICENSE.comma2k19; each fix arrives 0.18 to 0.24 s after its UTC), and
 //!
 //! `t_valid = utc + estimate - latency`.
 //!

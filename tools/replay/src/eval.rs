@@ -86,14 +86,14 @@ impl Truth {
     /// The sensors' true calibration at `t_s` (the last row at or before it): gyro bias
     /// (deg/s), gyro scale (measured / true rate) and odometer scale (wheel distance /
     /// true distance). `None` where truth.csv has no such column (a real drive).
-    pub fn calibration_at(&self, t_s: f64) -> Calibration {
+    pub fn calibration_at(&self, t_s: f64) -> TruthCalibration {
         let i = self
             .rows
             .partition_point(|r| r.t_s <= t_s)
             .saturating_sub(1);
         self.rows
             .get(i)
-            .map_or(Calibration::default(), |r| Calibration {
+            .map_or(TruthCalibration::default(), |r| TruthCalibration {
                 gyro_bias_dps: r.gyro_bias_dps,
                 gyro_sf: r.gyro_sf,
                 odo_sf: r.odo_sf,
@@ -106,12 +106,18 @@ impl Truth {
     }
 }
 
-/// A calibration in the truth's convention: gyro bias in deg/s, gyro scale as measured
-/// over true rate, odometer scale as wheel distance over true distance.
+/// A sensor calibration in the truth's (the simulator's) convention, which is not the
+/// core's: `gpsdr_fusion::startup::Calibration::gyro_sf` is deg/s per sensor unit (true
+/// from measured), this one's is measured over true. [`estimated_calibration`] turns
+/// the core's estimate into this convention. `None`: not known (a real drive's truth,
+/// or an estimate not yet made).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct Calibration {
+pub struct TruthCalibration {
+    /// The yaw-rate sensor's bias, deg/s (`measured = gyro_sf x true + bias`).
     pub gyro_bias_dps: Option<f64>,
+    /// The yaw-rate sensor's scale: measured rate over true rate (1 = exact).
     pub gyro_sf: Option<f64>,
+    /// The odometer's scale: wheel distance over true distance (1 = exact).
     pub odo_sf: Option<f64>,
 }
 
@@ -120,8 +126,8 @@ pub struct Calibration {
 /// `measured = sf x true + bias` and `wheel distance = odo_sf x true`: so the
 /// comparable figures are `1 / SF` and `nominal / scale`. `nominal_odo_scale` is the
 /// odometer scale the core assumes at start (0.4203 m/pulse, or 1 for wheel speeds).
-pub fn estimated_calibration(p: &Pose, nominal_odo_scale: f64) -> Calibration {
-    Calibration {
+pub fn estimated_calibration(p: &Pose, nominal_odo_scale: f64) -> TruthCalibration {
+    TruthCalibration {
         gyro_bias_dps: Some(p.gyro_bias_dps),
         gyro_sf: (p.gyro_sf > 0.0).then(|| 1.0 / p.gyro_sf),
         odo_sf: (p.odo_scale > 0.0).then(|| nominal_odo_scale / p.odo_scale),
@@ -135,8 +141,8 @@ pub struct TracePoint {
     pub position: Geodetic,
     pub truth_position: Option<Geodetic>,
     pub class: MotionClass,
-    pub estimated: Calibration,
-    pub truth: Calibration,
+    pub estimated: TruthCalibration,
+    pub truth: TruthCalibration,
 }
 
 /// Collects one [`TracePoint`] a second (the track, the motion class and the
@@ -241,7 +247,8 @@ pub fn loop_closure(
     })
 }
 
-fn geo(r: &TruthRow) -> Geodetic {
+/// A truth row's position, at height 0.
+pub(crate) fn geo(r: &TruthRow) -> Geodetic {
     Geodetic {
         lat_deg: r.lat_deg,
         lon_deg: r.lon_deg,
@@ -441,8 +448,8 @@ mod tests {
             position: at(east_m + 7.0 + drift_east_m, north_m - 3.0),
             truth_position: Some(at(east_m, north_m)),
             class: MotionClass::Straight,
-            estimated: Calibration::default(),
-            truth: Calibration::default(),
+            estimated: TruthCalibration::default(),
+            truth: TruthCalibration::default(),
         }
     }
 

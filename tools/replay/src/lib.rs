@@ -4,12 +4,15 @@
 //! as the live sensors decode their bytes, turns the decoded samples into the core's
 //! inputs ([`adapter`]), feeds them to `gpsdr_fusion::Navigator` in receive order, and
 //! hands every pose to the caller. [`eval`] compares poses with the drive's truth;
+//! [`evaluate`] runs both aiding modes on drives with truth and writes the text, JSON
+//! and HTML report of `gpsdr eval`;
 //! [`wheel_yaw_check`] measures a car's rear-wheel yaw rate against its gyro.
 //! Deterministic: the same folder gives the same poses, bit for bit.
 #![forbid(unsafe_code)]
 
 pub mod adapter;
 pub mod eval;
+pub mod evaluate;
 pub mod pose_out;
 pub mod replay;
 pub mod report;

@@ -5,7 +5,6 @@ pub mod decode;
 pub mod demo;
 pub mod demo_live;
 pub mod eval;
-pub mod eval_distribution;
 pub mod nmea_out;
 pub mod play_nmea;
 pub mod pub_test;

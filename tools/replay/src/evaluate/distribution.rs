@@ -3,27 +3,22 @@
 
 use std::path::Path;
 
-use gpsdr_replay::report::{AIDED, CONVENTIONAL, Distribution, distribution_svg};
-
-use super::eval::{Window, window_kinds};
+use super::mode_run::MODE_NAMES;
+use super::{EvalError, Window, window_kinds};
+use crate::report::{AIDED, CONVENTIONAL, Distribution, distribution_svg};
 
 /// Writes `end_error-KIND.svg` into `out` for every kind of window with at least two
 /// windows, and returns the HTML that shows them (empty if none).
-pub fn section(windows: &[&Window], out: &Path) -> anyhow::Result<String> {
+pub fn distribution_section(windows: &[&Window], out: &Path) -> Result<String, EvalError> {
     let mut html = String::new();
     for kind in window_kinds(windows) {
-        let of_kind: Vec<&&Window> = windows.iter().filter(|w| w.kind == kind).collect();
+        let of_kind: Vec<&Window> = windows.iter().copied().filter(|w| w.kind == kind).collect();
         if of_kind.len() < 2 {
             continue;
         }
-        let aided: Vec<f64> = of_kind
-            .iter()
-            .map(|w| w.motion_aided.end_error_pct)
-            .collect();
-        let conventional: Vec<f64> = of_kind
-            .iter()
-            .map(|w| w.conventional.end_error_pct)
-            .collect();
+        let end_pct =
+            |m: usize| -> Vec<f64> { of_kind.iter().map(|w| w.report(m).end_error_pct).collect() };
+        let (aided, conventional) = (end_pct(0), end_pct(1));
         let name = format!("end_error-{kind}.svg");
         distribution_svg(
             &out.join(&name),
@@ -31,18 +26,18 @@ pub fn section(windows: &[&Window], out: &Path) -> anyhow::Result<String> {
             "end error, % of distance",
             &[
                 Distribution {
-                    name: "motion-aided",
+                    name: MODE_NAMES[0],
                     color: AIDED,
                     values: &aided,
                 },
                 Distribution {
-                    name: "conventional",
+                    name: MODE_NAMES[1],
                     color: CONVENTIONAL,
                     values: &conventional,
                 },
             ],
         )
-        .map_err(|e| anyhow::anyhow!("plotting {name}: {e}"))?;
+        .map_err(|e| EvalError::plot(name.clone(), e))?;
         html.push_str(&format!(
             "<img src=\"{name}\" alt=\"end error distribution, {kind}\">\n"
         ));

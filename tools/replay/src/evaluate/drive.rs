@@ -1,0 +1,154 @@
+//! One drive evaluated: both modes against the truth, every window without GPS (the
+//! software outages and the drive's own tunnels and underground sections).
+
+use std::path::{Path, PathBuf};
+
+use gpsdr_fusion::geodesy::Geodetic;
+
+use super::mode_run::{MODES, replay_against_truth};
+use super::truth_track::DriveTruth;
+use super::{EvalError, Window, WindowKind};
+use crate::eval::{
+    Consistency, LoopClosure, OutageReport, Sample, TracePoint, Tracer, Truth, TruthCalibration,
+    consistency, loop_closure, outage_report,
+};
+use crate::replay::nav_config;
+use crate::report::to_local;
+use crate::{Outage, ReplayOptions, ReplaySummary};
+
+/// One run of the core on a drive, kept for the plots.
+pub struct ModeRun {
+    pub samples: Vec<Sample>,
+    pub trace: Vec<TracePoint>,
+}
+
+/// One drive, both modes.
+pub struct DriveEval {
+    pub dir: PathBuf,
+    pub windows: Vec<Window>,
+    pub consistency: [Consistency; 2],
+    /// Seconds on the drive's clock of "0 s" (the first input).
+    pub t0_s: f64,
+    /// Per mode, as [`MODES`]; empty once the plots are drawn (see [`DriveEval::drop_runs`]).
+    pub runs: Vec<ModeRun>,
+    /// The truth's track at 1 Hz, east/north metres from `origin`.
+    pub truth_m: Vec<(f64, f64)>,
+    pub origin: Geodetic,
+}
+
+impl DriveEval {
+    /// Drops the samples, which only the plots need: a sweep keeps 30 drives.
+    pub fn drop_runs(&mut self) {
+        self.runs.clear();
+    }
+}
+
+/// One window in one mode.
+struct ModeWindow {
+    kind: WindowKind,
+    report: OutageReport,
+    loop_closure: Option<Option<LoopClosure>>,
+    /// The estimate at the window's entry and exit, and the truth's.
+    estimated: [TruthCalibration; 2],
+    truth: [TruthCalibration; 2],
+}
+
+/// Evaluates `dir` (which must have truth.csv) in both modes; `outages` empty: the
+/// folder's scenario.toml `outage` zones.
+pub fn eval_drive(dir: &Path, outages: &[Outage]) -> Result<DriveEval, EvalError> {
+    let d = DriveTruth::open(dir, 1.0)?;
+    let mut per_mode = Vec::new();
+    let mut runs = Vec::new();
+    let mut cons = [Consistency::default(); 2];
+    let mut t0_s = 0.0;
+    for (i, mode) in MODES.into_iter().enumerate() {
+        let opts = ReplayOptions {
+            mode,
+            outages: (!outages.is_empty()).then(|| outages.to_vec()),
+            ..ReplayOptions::default()
+        };
+        let nominal = nav_config(&d.folder, &opts, 0.0)
+            .odometer
+            .kind
+            .nominal_scale();
+        let mut tr = Tracer::new(&d.truth, nominal, 1.0);
+        let run = replay_against_truth(dir, &d.truth, &opts, |p| tr.push(p))?;
+        t0_s = run.summary.t0.as_secs_f64();
+        per_mode.push(mode_windows(
+            &run.samples,
+            &tr.points,
+            &d.truth,
+            &run.summary,
+        ));
+        cons[i] = consistency(&run.samples);
+        runs.push(ModeRun {
+            samples: run.samples,
+            trace: tr.points,
+        });
+    }
+    let conv = per_mode.pop().expect("two modes");
+    let aided = per_mode.pop().expect("two modes");
+    let windows = aided
+        .into_iter()
+        .zip(conv)
+        .map(|(a, c)| Window {
+            kind: a.kind,
+            motion_aided: a.report,
+            conventional: c.report,
+            loop_closure: a.loop_closure.map(|x| [x, c.loop_closure.flatten()]),
+            at_entry: [a.estimated[0], c.estimated[0]],
+            truth_at_entry: a.truth[0],
+            at_exit: [a.estimated[1], c.estimated[1]],
+            truth_at_exit: a.truth[1],
+        })
+        .collect();
+    Ok(DriveEval {
+        dir: dir.to_path_buf(),
+        windows,
+        consistency: cons,
+        t0_s,
+        runs,
+        truth_m: to_local(d.origin, d.track.into_iter()),
+        origin: d.origin,
+    })
+}
+
+/// Every window of one run inside the truth's span: the software outages first, then
+/// the drive's zones without GPS.
+fn mode_windows(
+    samples: &[Sample],
+    trace: &[TracePoint],
+    truth: &Truth,
+    s: &ReplaySummary,
+) -> Vec<ModeWindow> {
+    let t0_s = s.t0.as_secs_f64();
+    let at = |t_s: f64| {
+        trace
+            .iter()
+            .take_while(|p| p.t_s <= t_s)
+            .last()
+            .map_or(TruthCalibration::default(), |p| p.estimated)
+    };
+    s.outages
+        .iter()
+        .map(|&o| (WindowKind::Outage, o))
+        .chain(
+            s.gps_zones
+                .iter()
+                .filter_map(|(k, o)| Some((WindowKind::from_zone(k)?, *o))),
+        )
+        .filter_map(|(kind, o)| {
+            let report = outage_report(samples, truth, o, s.t0)?;
+            let (a, b) = (t0_s + report.start_s, t0_s + report.end_s);
+            let lc =
+                (kind == WindowKind::Underground).then(|| loop_closure(trace, a, b, 5.0, 30.0));
+            Some(ModeWindow {
+                kind,
+                report,
+                loop_closure: lc,
+                estimated: [at(a), at(b)],
+                truth: [truth.calibration_at(a), truth.calibration_at(b)],
+            })
+        })
+        .collect()
+}

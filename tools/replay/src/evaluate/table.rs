@@ -1,0 +1,140 @@
+//! The percentile table: every figure over all drives' windows, by kind of window,
+//! and the whole drives' consistency.
+
+use serde::Serialize;
+
+use super::mode_run::MODE_NAMES;
+use super::{Window, window_kinds};
+use crate::eval::{Consistency, OutageReport, TruthCalibration, percentile};
+
+/// One row of the percentile table: a figure over all windows of one kind.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    /// A [`super::WindowKind`]'s name, or `whole drive`.
+    pub kind: &'static str,
+    pub figure: &'static str,
+    /// A mode's name, or empty for a figure comparing both.
+    pub mode: &'static str,
+    pub n: usize,
+    pub p10: Option<f64>,
+    pub p50: Option<f64>,
+    pub p68: Option<f64>,
+    pub p90: Option<f64>,
+    pub p95: Option<f64>,
+}
+
+fn row(kind: &'static str, figure: &'static str, mode: &'static str, v: &[f64]) -> Row {
+    Row {
+        kind,
+        figure,
+        mode,
+        n: v.len(),
+        p10: percentile(v, 10.0),
+        p50: percentile(v, 50.0),
+        p68: percentile(v, 68.0),
+        p90: percentile(v, 90.0),
+        p95: percentile(v, 95.0),
+    }
+}
+
+type Figure = (&'static str, fn(&OutageReport) -> Option<f64>);
+
+/// The per-mode figures of a window, in the table's order.
+const FIGURES: [Figure; 4] = [
+    ("end error, % of distance", |r| Some(r.end_error_pct)),
+    ("end error, m", |r| Some(r.end_error_m)),
+    ("max error, m", |r| Some(r.max_error_m)),
+    ("heading max, deg", |r| r.heading_max_deg),
+];
+
+type DriveFigure = fn(&Consistency) -> f64;
+
+/// The whole drives' figures, in the table's order.
+const WHOLE_DRIVE: [(&str, DriveFigure); 3] = [
+    ("true error within 1 x DRMS, %", |c| c.within_1_drms),
+    ("true error within 3 x DRMS, %", |c| c.within_3_drms),
+    ("heading within 1 sigma, %", |c| c.heading_within_1_sigma),
+];
+
+/// The percentile table over every drive's windows, by kind of window, then the
+/// drives' consistency (`cons`, one per drive).
+pub fn table(windows: &[&Window], cons: &[[Consistency; 2]]) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for kind in window_kinds(windows) {
+        let ws: Vec<&Window> = windows.iter().copied().filter(|w| w.kind == kind).collect();
+        kind_rows(kind.as_str(), &ws, &mut rows);
+    }
+    for (m, mode) in MODE_NAMES.iter().enumerate() {
+        let v = |f: DriveFigure| -> Vec<f64> { cons.iter().map(|c| 100.0 * f(&c[m])).collect() };
+        for (name, f) in WHOLE_DRIVE {
+            rows.push(row("whole drive", name, mode, &v(f)));
+        }
+    }
+    rows
+}
+
+/// The rows of the windows `ws`, all of kind `kind`.
+fn kind_rows(kind: &'static str, ws: &[&Window], rows: &mut Vec<Row>) {
+    for (name, f) in FIGURES {
+        for (m, mode) in MODE_NAMES.iter().enumerate() {
+            let v: Vec<f64> = ws.iter().filter_map(|w| f(w.report(m))).collect();
+            rows.push(row(kind, name, mode, &v));
+        }
+    }
+    let ratio: Vec<f64> = ws
+        .iter()
+        .filter(|w| w.conventional.end_error_m > 0.0)
+        .map(|w| w.motion_aided.end_error_m / w.conventional.end_error_m)
+        .collect();
+    rows.push(row(
+        kind,
+        "end error ratio aided / conventional",
+        "",
+        &ratio,
+    ));
+    let better = ws
+        .iter()
+        .filter(|w| w.motion_aided.end_error_m < w.conventional.end_error_m)
+        .count();
+    let share = if ws.is_empty() {
+        vec![]
+    } else {
+        vec![100.0 * better as f64 / ws.len() as f64]
+    };
+    rows.push(row(kind, "windows where aided is better, %", "", &share));
+    let mut push_nonempty = |figure: &'static str, mode: &'static str, v: Vec<f64>| {
+        if !v.is_empty() {
+            rows.push(row(kind, figure, mode, &v));
+        }
+    };
+    for (m, mode) in MODE_NAMES.iter().enumerate() {
+        let lc = ws
+            .iter()
+            .filter_map(|w| w.loop_closure.as_ref()?[m].as_ref().map(|l| l.max_m));
+        push_nonempty("loop closure (max of the drive), m", mode, lc.collect());
+    }
+    for (m, mode) in MODE_NAMES.iter().enumerate() {
+        let sf = ws.iter().filter_map(|w| {
+            Some(100.0 * (w.at_entry[m].gyro_sf? - w.truth_at_entry.gyro_sf?).abs())
+        });
+        push_nonempty("gyro scale error at entry, %", mode, sf.collect());
+    }
+    for (m, mode) in MODE_NAMES.iter().enumerate() {
+        type Ends = fn(&Window, usize) -> (&TruthCalibration, &TruthCalibration);
+        let ends: [(&str, Ends); 2] = [
+            ("gyro bias error at entry, deg/s", |w, m| {
+                (&w.at_entry[m], &w.truth_at_entry)
+            }),
+            ("gyro bias error at exit, deg/s", |w, m| {
+                (&w.at_exit[m], &w.truth_at_exit)
+            }),
+        ];
+        for (name, f) in ends {
+            let b = ws.iter().filter_map(|w| {
+                let (e, t) = f(w, m);
+                Some((e.gyro_bias_dps? - t.gyro_bias_dps?).abs())
+            });
+            push_nonempty(name, mode, b.collect());
+        }
+    }
+}

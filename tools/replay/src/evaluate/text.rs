@@ -1,0 +1,102 @@
+//! The evaluation as text: per drive, a table of each window in both modes; over
+//! several drives, the percentile table. Each line ends with a newline.
+
+use std::fmt::Write as _;
+
+use super::mode_run::MODE_NAMES;
+use super::{DriveEval, Row};
+
+fn deg(v: Option<f64>) -> String {
+    v.map_or("-".to_string(), |x| format!("{x:.2} deg"))
+}
+
+/// A figure with two decimals, `-` when there is none.
+pub fn two_decimals(v: Option<f64>) -> String {
+    v.map_or("-".into(), |x| format!("{x:.2}"))
+}
+
+/// One drive: its folder, each window's figures per mode, the consistency.
+pub fn drive_text(e: &DriveEval) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "{}", e.dir.display());
+    if e.windows.is_empty() {
+        s.push_str("  no outage inside the truth's span (give one with --outage START:END)\n");
+    }
+    for w in &e.windows {
+        let a = &w.motion_aided;
+        let _ = writeln!(
+            s,
+            "  {} {:.0}..{:.0} s, {:.0} m driven",
+            w.kind, a.start_s, a.end_s, a.distance_m
+        );
+        let _ = writeln!(
+            s,
+            "    {:<13} {:>9} {:>9} {:>9} {:>9} {:>11} {:>11}",
+            "mode", "end m", "end %", "max m", "rms m", "hdg max", "hdg rms"
+        );
+        for (name, r) in MODE_NAMES.iter().zip([a, &w.conventional]) {
+            let _ = writeln!(
+                s,
+                "    {:<13} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>11} {:>11}",
+                name,
+                r.end_error_m,
+                r.end_error_pct,
+                r.max_error_m,
+                r.rms_error_m,
+                deg(r.heading_max_deg),
+                deg(r.heading_rms_deg)
+            );
+        }
+        let closures = w
+            .loop_closure
+            .iter()
+            .flat_map(|lc| MODE_NAMES.iter().zip(lc));
+        for (name, l) in closures {
+            if let Some(l) = l {
+                let _ = writeln!(
+                    s,
+                    "    {name}: loop closure over {} passes: mean {:.2} m, max {:.2} m",
+                    l.pairs, l.mean_m, l.max_m
+                );
+            }
+        }
+    }
+    for (name, c) in MODE_NAMES.iter().zip(e.consistency) {
+        let _ = writeln!(
+            s,
+            "  {name}: true error within 1 x DRMS {:.0} % and 3 x DRMS {:.0} % of the time; heading within 1 sigma {:.0} %, 3 sigma {:.0} % ({} samples)",
+            100.0 * c.within_1_drms,
+            100.0 * c.within_3_drms,
+            100.0 * c.heading_within_1_sigma,
+            100.0 * c.heading_within_3_sigma,
+            c.samples
+        );
+    }
+    s
+}
+
+/// The percentile table, after an empty line.
+pub fn rows_text(rows: &[Row]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "\n{:<12} {:<38} {:<13} {:>4} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "windows", "figure", "mode", "n", "p10", "p50", "p68", "p90", "p95"
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{:<12} {:<38} {:<13} {:>4} {:>8} {:>8} {:>8} {:>8} {:>8}",
+            r.kind,
+            r.figure,
+            r.mode,
+            r.n,
+            two_decimals(r.p10),
+            two_decimals(r.p50),
+            two_decimals(r.p68),
+            two_decimals(r.p90),
+            two_decimals(r.p95)
+        );
+    }
+    s
+}

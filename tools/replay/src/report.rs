@@ -5,6 +5,7 @@
 use crate::eval::Sample;
 use crate::replay::Outage;
 use gpsdr_fusion::geodesy::{Geodetic, LocalFrame};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -65,6 +66,56 @@ fn bounds(series: &[&[(f64, f64)]]) -> (f64, f64, f64, f64) {
 
 type PlotResult = Result<(), Box<dyn std::error::Error>>;
 
+/// Every plot here: SVG, seconds or metres on both axes.
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A line with its entry in the legend.
+fn legend_line(
+    chart: &mut Chart<'_, '_>,
+    points: impl IntoIterator<Item = (f64, f64)>,
+    style: ShapeStyle,
+    name: impl Into<String>,
+) -> PlotResult {
+    chart
+        .draw_series(LineSeries::new(points, style))?
+        .label(name)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+    Ok(())
+}
+
+/// The legend's box (at `position`, or plotters' default).
+fn legend<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    position: Option<SeriesLabelPosition>,
+) -> PlotResult {
+    let mut labels = chart.configure_series_labels();
+    if let Some(p) = position {
+        labels.position(p);
+    }
+    labels
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
+/// The windows without GPS, grey behind the lines: each clipped to the time range
+/// `t`, the full height `y`.
+fn shade(
+    chart: &mut Chart<'_, '_>,
+    outages: &[Outage],
+    t: (f64, f64),
+    y: (f64, f64),
+) -> PlotResult {
+    for o in outages {
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(o.start_s.max(t.0), y.0), (o.end_s.min(t.1), y.1)],
+            RGBColor(230, 230, 230).filled(),
+        )))?;
+    }
+    Ok(())
+}
+
 /// The tracks, truth first.
 pub fn track_svg(
     path: &Path,
@@ -88,28 +139,17 @@ pub fn track_svg(
         .x_desc("east, m")
         .y_desc("north, m")
         .draw()?;
-    chart
-        .draw_series(LineSeries::new(
-            truth_m.iter().copied(),
-            TRUTH.stroke_width(3),
-        ))?
-        .label("truth")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], TRUTH.stroke_width(3)));
+    legend_line(
+        &mut chart,
+        truth_m.iter().copied(),
+        TRUTH.stroke_width(3),
+        "truth",
+    )?;
     for r in runs {
-        let c = r.color;
-        chart
-            .draw_series(LineSeries::new(
-                r.track_m.iter().copied(),
-                c.stroke_width(2),
-            ))?
-            .label(r.name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        let points = r.track_m.iter().copied();
+        legend_line(&mut chart, points, r.color.stroke_width(2), r.name)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, None)?;
     root.present()?;
     Ok(())
 }
@@ -146,27 +186,12 @@ pub fn error_svg(
         .x_desc("time, s")
         .y_desc("horizontal error, m")
         .draw()?;
-    for o in outages {
-        chart.draw_series(std::iter::once(Rectangle::new(
-            [(o.start_s.max(0.0), 0.0), (o.end_s.min(t_max), e_max)],
-            RGBColor(230, 230, 230).filled(),
-        )))?;
-    }
+    shade(&mut chart, outages, (0.0, t_max), (0.0, e_max))?;
     for r in runs {
-        let c = r.color;
-        chart
-            .draw_series(LineSeries::new(
-                r.samples.iter().map(|s| (s.t_s - t0_s, s.h_err_m)),
-                c.stroke_width(2),
-            ))?
-            .label(r.name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        let points = r.samples.iter().map(|s| (s.t_s - t0_s, s.h_err_m));
+        legend_line(&mut chart, points, r.color.stroke_width(2), r.name)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, None)?;
     root.present()?;
     Ok(())
 }
@@ -215,12 +240,7 @@ pub fn time_svg(
         .x_desc("time, s")
         .y_desc(y_desc)
         .draw()?;
-    for o in outages {
-        chart.draw_series(std::iter::once(Rectangle::new(
-            [(o.start_s.max(t_min), y0), (o.end_s.min(t_max), y1)],
-            RGBColor(230, 230, 230).filled(),
-        )))?;
-    }
+    shade(&mut chart, outages, (t_min, t_max), (y0, y1))?;
     for l in lines {
         let c = l.color;
         let style = if l.thin {
@@ -228,16 +248,9 @@ pub fn time_svg(
         } else {
             c.stroke_width(2)
         };
-        chart
-            .draw_series(LineSeries::new(l.points.iter().copied(), style))?
-            .label(l.name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        legend_line(&mut chart, l.points.iter().copied(), style, l.name)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, None)?;
     root.present()?;
     Ok(())
 }
@@ -274,12 +287,7 @@ pub fn class_svg(
             }
         })
         .draw()?;
-    for o in outages {
-        chart.draw_series(std::iter::once(Rectangle::new(
-            [(o.start_s.max(t_min), -0.5), (o.end_s.min(t_max), 5.5)],
-            RGBColor(230, 230, 230).filled(),
-        )))?;
-    }
+    shade(&mut chart, outages, (t_min, t_max), (-0.5, 5.5))?;
     // Runs of one class as bars, so a long drive is a few hundred elements, not
     // thousands.
     let mut bars = Vec::new();
@@ -363,17 +371,10 @@ pub fn distribution_svg(
         }
         pts.push((x_max, 100.0));
         let style = m.color.stroke_width(2);
-        chart
-            .draw_series(LineSeries::new(pts, style))?
-            .label(format!("{} ({} windows)", m.name, v.len()))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        let name = format!("{} ({} windows)", m.name, v.len());
+        legend_line(&mut chart, pts, style, name)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, Some(SeriesLabelPosition::LowerRight))?;
     root.present()?;
     Ok(())
 }

@@ -8,9 +8,12 @@ use anyhow::Context;
 use clap::Args;
 use gpsdr_fusion::AidingMode;
 use gpsdr_fusion::geodesy::Geodetic;
-use gpsdr_replay::eval::{Collector, OutageReport, Truth, outage_report};
+use gpsdr_replay::eval::{OutageReport, outage_report};
+use gpsdr_replay::evaluate::html::write_page;
+use gpsdr_replay::evaluate::text::two_decimals;
+use gpsdr_replay::evaluate::{DriveTruth, EvalError, MODE_NAMES, replay_against_truth};
 use gpsdr_replay::report::{AIDED, CONVENTIONAL, NAIVE, Series, error_svg, to_local, track_svg};
-use gpsdr_replay::{Outage, ReplayOptions, replay};
+use gpsdr_replay::{Outage, ReplayOptions};
 
 /// The demo: a real drive with GPS cut, dead-reckoned three ways, measured, plotted.
 ///
@@ -58,25 +61,13 @@ struct Run {
 
 pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     let dir = a.drive.clone().unwrap_or_else(default_drive);
-    let folder = gpsdr_decode::drive_folder::DriveFolder::open(&dir)
-        .with_context(|| format!("opening {}", dir.display()))?;
-    let rows = folder
-        .truth()?
-        .with_context(|| format!("{}: the demo needs truth.csv", dir.display()))?;
-    let origin = Geodetic {
-        lat_deg: rows[0].lat_deg,
-        lon_deg: rows[0].lon_deg,
-        h_m: 0.0,
-    };
-    let truth_pts: Vec<Geodetic> = rows
-        .iter()
-        .map(|r| Geodetic {
-            lat_deg: r.lat_deg,
-            lon_deg: r.lon_deg,
-            h_m: 0.0,
-        })
-        .collect();
-    let truth = Truth::new(rows);
+    let drive = DriveTruth::open(&dir, 0.0).map_err(|e| match e {
+        EvalError::NoTruth { dir } => {
+            anyhow::anyhow!("{}: the demo needs truth.csv", dir.display())
+        }
+        e => e.into(),
+    })?;
+    let (truth, origin) = (&drive.truth, drive.origin);
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     println!(
         "gpsdr demo: {} with GPS cut from {} s to {} s",
@@ -89,8 +80,8 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     let mut t0 = None;
     let mut first_summary = None;
     for (name, mode, naive) in [
-        ("motion-aided", AidingMode::MotionAided, false),
-        ("conventional", AidingMode::Conventional, false),
+        (MODE_NAMES[0], AidingMode::MotionAided, false),
+        (MODE_NAMES[1], AidingMode::Conventional, false),
         ("naive DR (no bias estimate)", AidingMode::MotionAided, true),
     ] {
         let opts = ReplayOptions {
@@ -99,11 +90,9 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             naive_bias: naive,
             ..ReplayOptions::default()
         };
-        let mut c = Collector::new(&truth);
         let mut track = Vec::new();
         let mut last_t = f64::NEG_INFINITY;
-        let s = replay(&dir, &opts, |p| {
-            c.push(p);
+        let run = replay_against_truth(&dir, truth, &opts, |p| {
             let t = p.t.as_secs_f64();
             if let (Some(pos), true) = (
                 p.position.filter(|_| p.heading_deg.is_some()),
@@ -112,16 +101,16 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
                 track.push(pos);
                 last_t = t;
             }
-        })
-        .with_context(|| format!("replaying {}", dir.display()))?;
+        })?;
+        let s = &run.summary;
         t0 = Some(s.t0);
         first_summary.get_or_insert((s.poses, s.yaw_lsb_dps));
-        let report = outage_report(&c.samples, &truth, a.outage, s.t0)
-            .context("the outage lies outside the drive's truth: choose another --outage")?;
+        let report = outage_report(&run.samples, truth, a.outage, s.t0)
+            .ok_or(EvalError::OutageOutsideTruth)?;
         runs.push(Run {
             name,
             report,
-            samples: c.samples,
+            samples: run.samples,
             track,
         });
     }
@@ -155,7 +144,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             samples: &r.samples,
         })
         .collect();
-    let truth_m = to_local(origin, truth_pts.iter().copied());
+    let truth_m = to_local(origin, drive.track.iter().copied());
     let track = a.out.join("track.svg");
     let error = a.out.join("error.svg");
     track_svg(&track, "Track: truth and dead reckoning", &truth_m, &series)
@@ -170,8 +159,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     )
     .map_err(|e| anyhow::anyhow!("{e}"))?;
     let page = a.out.join("index.html");
-    std::fs::write(&page, html(&dir, a.outage, &runs))
-        .with_context(|| format!("writing {}", page.display()))?;
+    write_page(&page, "gpsdr demo", STYLE, &body(&dir, a.outage, &runs))?;
     if !a.offline {
         let (poses, lsb) = first_summary.expect("three runs");
         let live = crate::cmd::demo_live::run(&crate::cmd::demo_live::LiveRun {
@@ -181,7 +169,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             speed: a.speed,
             lsb_dps: lsb,
             expected: usize::try_from(poses).unwrap_or(usize::MAX),
-            truth: &truth,
+            truth,
             t0_s: t0,
         })?;
         let offline_end = runs[0].report.end_error_m;
@@ -204,13 +192,12 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn html(dir: &Path, o: Outage, runs: &[Run]) -> String {
+const STYLE: &str = "body{font-family:sans-serif;max-width:960px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:4px 10px;text-align:right}td:first-child{text-align:left}";
+
+/// The page's body: the drive, the table of runs, the plots.
+fn body(dir: &Path, o: Outage, runs: &[Run]) -> String {
     let mut rows = String::new();
     for r in runs {
-        let h = r
-            .report
-            .heading_max_deg
-            .map_or("-".into(), |x| format!("{x:.2}"));
         let _ = writeln!(
             rows,
             "<tr><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td></tr>",
@@ -219,18 +206,14 @@ fn html(dir: &Path, o: Outage, runs: &[Run]) -> String {
             r.report.end_error_pct,
             r.report.max_error_m,
             r.report.rms_error_m,
-            h
+            two_decimals(r.report.heading_max_deg)
         );
     }
     format!(
-        r#"<!doctype html><html><head><meta charset="utf-8"><title>gpsdr demo</title>
-<style>body{{font-family:sans-serif;max-width:960px;margin:2em auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:4px 10px;text-align:right}}td:first-child{{text-align:left}}</style></head><body>
-<h1>gpsdr demo</h1>
-<p>Drive: <code>{dir}</code>. GPS cut from {a} s to {b} s after the start; {d:.0} m driven without GPS.</p>
+        r#"<p>Drive: <code>{dir}</code>. GPS cut from {a} s to {b} s after the start; {d:.0} m driven without GPS.</p>
 <table><tr><th>run</th><th>end error, m</th><th>% of distance</th><th>max, m</th><th>RMS, m</th><th>heading max, deg</th></tr>
 {rows}</table>
 <p><img src="track.svg" alt="track"></p><p><img src="error.svg" alt="error against time"></p>
-</body></html>
 "#,
         dir = dir.display(),
         a = o.start_s,

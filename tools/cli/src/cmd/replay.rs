@@ -1,7 +1,7 @@
 //! `gpsdr replay`: run the core on a drive folder and write its poses.
 
 use std::io::{BufWriter, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
@@ -87,39 +87,22 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
         return super::replay_recording::run(a);
     }
     let opts = options(a.mode, &a.outages, a.mapping.clone(), a.metres_per_pulse);
-    let sink: Box<dyn Write> = match &a.out {
-        Some(p) => {
-            Box::new(std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?)
-        }
-        None => Box::new(std::io::stdout().lock()),
-    };
-    let mut w = BufWriter::new(sink);
+    let mut sink = PoseSink::create(a.out.as_deref())?;
     if a.format == Format::Csv {
-        writeln!(w, "{CSV_HEADER}")?;
+        sink.write(|w| writeln!(w, "{CSV_HEADER}"));
     }
     let mut t0 = None;
-    let mut err: Option<std::io::Error> = None;
     let summary = replay(&a.dir, &opts, |p| {
-        if err.is_some() {
-            return;
-        }
         let row = PoseRow::new(p, *t0.get_or_insert(p.t));
-        let r = match a.format {
-            Format::Csv => write_csv_row(&mut w, &row),
-            Format::Json => write_json_row(&mut w, &row),
-        };
-        if let Err(e) = r {
-            err = Some(e);
-        }
+        sink.write(|w| match a.format {
+            Format::Csv => write_csv_row(w, &row),
+            Format::Json => write_json_row(w, &row),
+        });
     })
     .with_context(|| format!("replaying {}", a.dir.display()))?;
-    match err {
-        // `gpsdr replay DIR | head` is fine.
-        Some(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
-        Some(e) => return Err(e).context("writing poses"),
-        None => {}
+    if !sink.finish()? {
+        return Ok(());
     }
-    w.flush().context("writing poses")?;
     eprintln!(
         "gpsdr replay: {} poses over {:.1} s; {} GPS fixes used, {} cut by {} outage(s); yaw LSB {} deg/s; {} fixes had no time of validity yet",
         summary.poses,
@@ -131,4 +114,44 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
         summary.adapter.gps_without_time,
     );
     Ok(())
+}
+
+/// Where the poses go (a file, or standard output), keeping the first write error.
+pub struct PoseSink {
+    w: BufWriter<Box<dyn Write>>,
+    err: Option<std::io::Error>,
+}
+
+impl PoseSink {
+    /// Creates the file `out`, or writes to standard output.
+    pub fn create(out: Option<&Path>) -> anyhow::Result<Self> {
+        let sink: Box<dyn Write> = match out {
+            Some(p) => Box::new(
+                std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
+            ),
+            None => Box::new(std::io::stdout().lock()),
+        };
+        Ok(PoseSink {
+            w: BufWriter::new(sink),
+            err: None,
+        })
+    }
+
+    /// Writes with `f`, unless an earlier write failed.
+    pub fn write(&mut self, f: impl FnOnce(&mut BufWriter<Box<dyn Write>>) -> std::io::Result<()>) {
+        if self.err.is_none() {
+            self.err = f(&mut self.w).err();
+        }
+    }
+
+    /// Flushes; `false` if the reader went away (`gpsdr replay DIR | head` is fine).
+    pub fn finish(mut self) -> anyhow::Result<bool> {
+        match self.err {
+            Some(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(false),
+            Some(e) => return Err(e).context("writing poses"),
+            None => {}
+        }
+        self.w.flush().context("writing poses")?;
+        Ok(true)
+    }
 }

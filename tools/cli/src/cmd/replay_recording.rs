@@ -1,12 +1,12 @@
 //! `gpsdr replay DIR` on a `gpsdrd --record` folder: the daemon's poses again, bit for bit.
 
-use std::io::{BufWriter, Write};
+use std::io::Write;
 
 use anyhow::Context;
 use gpsdr_daemon::record::Recording;
 use gpsdr_ipc_types::layout::Inspect;
 
-use super::replay::{Format, ReplayArgs};
+use super::replay::{Format, PoseSink, ReplayArgs};
 use crate::render;
 
 pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
@@ -18,44 +18,24 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
         );
     }
     let rec = Recording::open(&a.dir).with_context(|| format!("opening {}", a.dir.display()))?;
-    let sink: Box<dyn Write> = match &a.out {
-        Some(p) => {
-            Box::new(std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?)
-        }
-        None => Box::new(std::io::stdout().lock()),
-    };
-    let mut w = BufWriter::new(sink);
-    let mut err: Option<std::io::Error> = None;
+    let mut sink = PoseSink::create(a.out.as_deref())?;
     let mut first = true;
     let summary = rec
         .replay(|p| {
-            if err.is_some() {
-                return;
-            }
             let v = p.inspect();
-            let r = match a.format {
+            sink.write(|w| match a.format {
                 Format::Json => writeln!(w, "{}", render::json(&v)),
-                Format::Csv => {
-                    let head = if first {
-                        writeln!(w, "{}", render::csv_header(&v))
-                    } else {
-                        Ok(())
-                    };
-                    head.and_then(|()| writeln!(w, "{}", render::csv_row(&v)))
+                Format::Csv if first => {
+                    writeln!(w, "{}\n{}", render::csv_header(&v), render::csv_row(&v))
                 }
-            };
+                Format::Csv => writeln!(w, "{}", render::csv_row(&v)),
+            });
             first = false;
-            if let Err(e) = r {
-                err = Some(e);
-            }
         })
         .with_context(|| format!("replaying {}", a.dir.display()))?;
-    match err {
-        Some(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
-        Some(e) => return Err(e).context("writing poses"),
-        None => {}
+    if !sink.finish()? {
+        return Ok(());
     }
-    w.flush().context("writing poses")?;
     eprintln!(
         "gpsdr replay: recording of gpsdr {} ({}, {}): {} inputs, {} poses, {}",
         rec.meta.gpsdr_version,

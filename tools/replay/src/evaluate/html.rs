@@ -33,18 +33,14 @@ pub fn rows_html(rows: &[Row]) -> String {
         "<table><tr><th>windows</th><th>figure</th><th>mode</th><th>n</th><th>p10</th><th>p50</th><th>p68</th><th>p90</th><th>p95</th></tr>\n",
     );
     for r in rows {
+        let [p10, p50, p68, p90, p95] = r.percentiles().map(two_decimals);
         let _ = writeln!(
             s,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{p10}</td><td>{p50}</td><td>{p68}</td><td>{p90}</td><td>{p95}</td></tr>",
             esc(r.kind),
             esc(r.figure),
             r.mode,
             r.n,
-            two_decimals(r.p10),
-            two_decimals(r.p50),
-            two_decimals(r.p68),
-            two_decimals(r.p90),
-            two_decimals(r.p95)
         );
     }
     s.push_str("</table>\n");

@@ -23,6 +23,13 @@ pub struct Row {
     pub p95: Option<f64>,
 }
 
+impl Row {
+    /// `[p10, p50, p68, p90, p95]`.
+    pub fn percentiles(&self) -> [Option<f64>; 5] {
+        [self.p10, self.p50, self.p68, self.p90, self.p95]
+    }
+}
+
 fn row(kind: &'static str, figure: &'static str, mode: &'static str, v: &[f64]) -> Row {
     Row {
         kind,

@@ -84,18 +84,11 @@ pub fn rows_text(rows: &[Row]) -> String {
         "windows", "figure", "mode", "n", "p10", "p50", "p68", "p90", "p95"
     );
     for r in rows {
+        let [p10, p50, p68, p90, p95] = r.percentiles().map(two_decimals);
         let _ = writeln!(
             s,
-            "{:<12} {:<38} {:<13} {:>4} {:>8} {:>8} {:>8} {:>8} {:>8}",
-            r.kind,
-            r.figure,
-            r.mode,
-            r.n,
-            two_decimals(r.p10),
-            two_decimals(r.p50),
-            two_decimals(r.p68),
-            two_decimals(r.p90),
-            two_decimals(r.p95)
+            "{:<12} {:<38} {:<13} {:>4} {p10:>8} {p50:>8} {p68:>8} {p90:>8} {p95:>8}",
+            r.kind, r.figure, r.mode, r.n,
         );
     }
     s

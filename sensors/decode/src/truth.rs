@@ -7,10 +7,12 @@
 
 use std::io::{self, BufRead, Write};
 
+use serde::Deserialize;
 use thiserror::Error;
 
-/// One row of `truth.csv`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// One row of `truth.csv`: read by column name (serde), unknown columns ignored, an
+/// empty or absent cell `None`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize)]
 pub struct TruthRow {
     pub t_s: f64,
     pub lat_deg: f64,
@@ -28,7 +30,9 @@ pub struct TruthRow {
     pub gyro_sf: Option<f64>,
     /// The odometer's true scale factor (wheel distance / true distance).
     pub odo_sf: Option<f64>,
+    #[serde(default, deserialize_with = "flag")]
     pub reversing: Option<bool>,
+    #[serde(default, deserialize_with = "flag")]
     pub in_tunnel: Option<bool>,
 }
 
@@ -48,10 +52,13 @@ pub const TRUTH_COLUMNS: [&str; 12] = [
     "in_tunnel",
 ];
 
+/// The columns every truth.csv must have.
+const REQUIRED: [&str; 4] = ["t_s", "lat_deg", "lon_deg", "speed_mps"];
+
 #[derive(Debug, Error)]
 pub enum TruthError {
     #[error("reading truth.csv: {0}")]
-    Io(#[from] io::Error),
+    Read(#[from] csv::Error),
     #[error("truth.csv has no header line")]
     NoHeader,
     #[error("truth.csv lacks the required column {0:?}")]
@@ -64,67 +71,68 @@ pub enum TruthError {
     },
 }
 
-/// Reads all rows.
+/// Reads all rows, through the `csv` crate (quoting, blank lines, spaces around cells).
 pub fn read_truth(r: impl BufRead) -> Result<Vec<TruthRow>, TruthError> {
-    let mut lines = r.lines();
-    let header = lines.next().ok_or(TruthError::NoHeader)??;
-    let names: Vec<&str> = header.trim().split(',').map(str::trim).collect();
-    let col: Vec<Option<usize>> = TRUTH_COLUMNS
-        .iter()
-        .map(|c| names.iter().position(|n| n == c))
-        .collect();
-    for (i, c) in TRUTH_COLUMNS.iter().enumerate() {
-        if ["t_s", "lat_deg", "lon_deg", "speed_mps"].contains(c) && col[i].is_none() {
-            return Err(TruthError::MissingColumn(c));
-        }
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(r);
+    let headers = rdr.headers()?.clone();
+    if headers.is_empty() {
+        return Err(TruthError::NoHeader);
+    }
+    let column = |c: &str| headers.iter().position(|h| h == c);
+    if let Some(c) = REQUIRED.into_iter().find(|c| column(c).is_none()) {
+        return Err(TruthError::MissingColumn(c));
     }
     let mut rows = Vec::new();
-    for (n, line) in lines.enumerate() {
-        let line = line?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let cells: Vec<&str> = line.trim().split(',').map(str::trim).collect();
-        let lineno = n as u64 + 2;
-        let get = |k: usize| -> Result<Option<f64>, TruthError> {
-            let Some(i) = col[k] else { return Ok(None) };
-            let v = cells.get(i).copied().unwrap_or("");
-            if v.is_empty() {
-                return Ok(None);
+    let mut record = csv::StringRecord::new();
+    while rdr.read_record(&mut record)? {
+        let row = record.deserialize(Some(&headers)).map_err(|e| {
+            let line = record.position().map_or(0, csv::Position::line);
+            // The cell that failed: the one serde names, or a required one the row lacks.
+            let cell = match e.kind() {
+                csv::ErrorKind::Deserialize { err, .. } => err.field().map(|i| i as usize),
+                _ => None,
             }
-            v.parse::<f64>().map(Some).map_err(|_| TruthError::Value {
-                line: lineno,
-                column: TRUTH_COLUMNS[k],
-                value: v.to_owned(),
-            })
-        };
-        let req = |k: usize| -> Result<f64, TruthError> {
-            get(k)?.ok_or(TruthError::Value {
-                line: lineno,
-                column: TRUTH_COLUMNS[k],
-                value: String::new(),
-            })
-        };
-        let flag = |k: usize| -> Result<Option<bool>, TruthError> { Ok(get(k)?.map(|v| v != 0.0)) };
-        rows.push(TruthRow {
-            t_s: req(0)?,
-            lat_deg: req(1)?,
-            lon_deg: req(2)?,
-            h_m: get(3)?,
-            speed_mps: req(4)?,
-            heading_deg: get(5)?,
-            yaw_rate_dps: get(6)?,
-            gyro_bias_dps: get(7)?,
-            gyro_sf: get(8)?,
-            odo_sf: get(9)?,
-            reversing: flag(10)?,
-            in_tunnel: flag(11)?,
-        });
+            .or_else(|| {
+                REQUIRED
+                    .iter()
+                    .filter_map(|c| column(c))
+                    .find(|&i| record.get(i).is_none())
+            });
+            let known = cell.and_then(|i| {
+                let name = TRUTH_COLUMNS
+                    .into_iter()
+                    .find(|c| Some(*c) == headers.get(i))?;
+                Some((name, record.get(i).unwrap_or("").to_owned()))
+            });
+            match known {
+                Some((column, value)) => TruthError::Value {
+                    line,
+                    column,
+                    value,
+                },
+                None => TruthError::Read(e),
+            }
+        })?;
+        rows.push(row);
     }
     Ok(rows)
 }
 
+/// A flag cell: any number but 0 is true (truth.csv writes 0 and 1).
+fn flag<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<bool>, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.map(|v| v != 0.0))
+}
+
 /// Writes `truth.csv` with all [`TRUTH_COLUMNS`]; unknown values are empty cells.
+///
+/// By hand, not with the `csv` crate (which reads it): each column has its fixed
+/// decimals (`{:.3}`, `{:.9}`, ...), the simulator's files are hashed by its tests, and
+/// csv's serde writer writes the shortest round-trip form instead (`0.3` where `{:.3}`
+/// writes `0.300`, `0.30000000000000004` for 0.1 + 0.2); with every cell formatted here, the crate would only add the
+/// commas, and no cell can need quoting.
 pub struct TruthWriter<W> {
     inner: W,
 }
@@ -201,6 +209,27 @@ mod tests {
                 column: "lon_deg",
                 ..
             })
+        ));
+    }
+
+    #[test]
+    fn spaces_blank_lines_flags_and_a_short_row() {
+        let text = "t_s, lat_deg ,lon_deg,speed_mps,reversing\n\n 1.5 ,37.5,126.9,2.0, 2\n2.5,37.5,126.9,2.0,\n";
+        let r = read_truth(text.as_bytes()).unwrap();
+        assert_eq!(r.len(), 2);
+        assert_eq!((r[0].t_s, r[0].reversing), (1.5, Some(true)));
+        assert_eq!(r[1].reversing, None);
+        assert!(matches!(
+            read_truth("t_s,lat_deg,lon_deg,speed_mps\n1,2,3,4\n1,2\n".as_bytes()),
+            Err(TruthError::Value {
+                line: 3,
+                column: "lon_deg",
+                ..
+            })
+        ));
+        assert!(matches!(
+            read_truth("".as_bytes()),
+            Err(TruthError::NoHeader)
         ));
     }
 }

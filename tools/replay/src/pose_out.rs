@@ -64,20 +64,25 @@ impl PoseRow {
 
 pub const CSV_HEADER: &str = "t_s,utc_ns,lat_deg,lon_deg,alt_m,heading_deg,speed_mps,yaw_rate_dps,distance_m,motion_class,mode,h_err_1sigma_m,heading_sigma_deg,ellipse_major_m,ellipse_minor_m,ellipse_orientation_deg,gyro_bias_dps,gyro_sf,odo_scale,reversing,gps_rejected,reacquired,yaw_sign_suspect";
 
-fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
-    v.map_or(String::new(), |x| x.to_string())
-}
-
+/// An empty cell for `None`, else `v` with `digits` decimals.
 fn optf(v: Option<f64>, digits: usize) -> String {
     v.map_or(String::new(), |x| format!("{x:.digits$}"))
 }
 
+/// One CSV row, [`CSV_HEADER`]'s columns, each number with its fixed decimals.
+///
+/// Written by hand, not with the `csv` crate: these bytes are the golden replays'
+/// (hashed by tools/replay/tests/golden.rs), and they are fixed-decimal (`{:.3}`,
+/// `{:.9}`, ...), which csv's serde writer does not do (it writes the shortest
+/// round-trip form: `0.3` where `{:.3}` writes `0.300`); every cell would be formatted here
+/// anyway, leaving the crate only the commas. No cell can need quoting (numbers and
+/// fixed names).
 pub fn write_csv_row(w: &mut impl Write, r: &PoseRow) -> io::Result<()> {
     writeln!(
         w,
         "{:.3},{},{},{},{},{},{:.3},{:.3},{:.3},{},{},{},{},{:.3},{:.3},{:.1},{:.5},{:.6},{:.6},{},{},{},{}",
         r.t_s,
-        opt(r.utc_ns),
+        r.utc_ns.map_or(String::new(), |x| x.to_string()),
         optf(r.lat_deg, 9),
         optf(r.lon_deg, 9),
         optf(r.alt_m, 2),

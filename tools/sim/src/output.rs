@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use gpsdr_decode::tnmea::TnmeaWriter;
+use gpsdr_decode::truth::{TruthRow, TruthWriter};
 
 use crate::can::{CLOCK, CanError, car_files, write_can_log};
 use crate::drive::{Car, Drive};
@@ -15,12 +16,13 @@ use crate::nmea;
 use crate::sensors::{GpsZone, ZoneKind};
 use crate::table::SensorTable;
 
-/// The header of `truth.csv`. `t_s` is the drive clock (the log prefixes' clock).
+/// The header of `truth.csv` (gpsdr-decode's columns, which it writes and reads).
+/// `t_s` is the drive clock (the log prefixes' clock).
 pub const TRUTH_CSV_HEADER: &str = "t_s,lat_deg,lon_deg,h_m,speed_mps,heading_deg,yaw_rate_dps,gyro_bias_dps,gyro_sf,odo_sf,reversing,in_tunnel";
 
 /// Write `truth.csv` at `rate_hz` (a divisor of the truth rate).
 pub fn write_truth_csv(d: &Drive, rate_hz: f64, w: &mut impl Write) -> io::Result<()> {
-    writeln!(w, "{TRUTH_CSV_HEADER}")?;
+    let mut w = TruthWriter::new(w)?;
     let every = ((1.0 / d.truth.dt_s) / rate_hz).round().max(1.0) as i64;
     let yaw_rate_hz = if d.yaw_rate.len() > 1 {
         1.0 / (d.yaw_rate[1].t - d.yaw_rate[0].t).as_secs_f64()
@@ -50,22 +52,20 @@ pub fn write_truth_csv(d: &Drive, rate_hz: f64, w: &mut impl Write) -> io::Resul
                 && ts >= z.from_s
                 && ts < z.to_s
         });
-        writeln!(
-            w,
-            "{:.3},{:.9},{:.9},{:.3},{:.4},{:.4},{:.4},{:.5},{:.6},{:.6},{},{}",
-            ts,
-            s.lat_deg,
-            s.lon_deg,
-            s.h_m,
-            s.speed_mps,
-            s.heading_deg,
-            s.yaw_rate_dps,
-            bias,
-            sf,
-            1.0 + d.draws.odometer_scale_error,
-            u8::from(s.speed_mps < 0.0),
-            u8::from(tunnel),
-        )?;
+        w.write_row(&TruthRow {
+            t_s: ts,
+            lat_deg: s.lat_deg,
+            lon_deg: s.lon_deg,
+            h_m: Some(s.h_m),
+            speed_mps: s.speed_mps,
+            heading_deg: Some(s.heading_deg),
+            yaw_rate_dps: Some(s.yaw_rate_dps),
+            gyro_bias_dps: Some(bias),
+            gyro_sf: Some(sf),
+            odo_sf: Some(1.0 + d.draws.odometer_scale_error),
+            reversing: Some(s.speed_mps < 0.0),
+            in_tunnel: Some(tunnel),
+        })?;
     }
     Ok(())
 }

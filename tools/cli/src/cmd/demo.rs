@@ -8,12 +8,13 @@ use anyhow::Context;
 use clap::Args;
 use gpsdr_fusion::AidingMode;
 use gpsdr_fusion::geodesy::Geodetic;
+use gpsdr_replay::eval::Truth;
 use gpsdr_replay::eval::{OutageReport, outage_report};
 use gpsdr_replay::evaluate::html::write_page;
 use gpsdr_replay::evaluate::text::two_decimals;
 use gpsdr_replay::evaluate::{DriveTruth, EvalError, MODE_NAMES, replay_against_truth};
 use gpsdr_replay::report::{AIDED, CONVENTIONAL, NAIVE, Series, error_svg, to_local, track_svg};
-use gpsdr_replay::{Outage, ReplayOptions};
+use gpsdr_replay::{Outage, ReplayOptions, ReplaySummary};
 
 /// The demo: a real drive with GPS cut, dead-reckoned three ways, measured, plotted.
 ///
@@ -76,92 +77,14 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         a.outage.end_s
     );
 
-    let mut runs = Vec::new();
-    let mut t0 = None;
-    let mut first_summary = None;
-    for (name, mode, naive) in [
-        (MODE_NAMES[0], AidingMode::MotionAided, false),
-        (MODE_NAMES[1], AidingMode::Conventional, false),
-        ("naive DR (no bias estimate)", AidingMode::MotionAided, true),
-    ] {
-        let opts = ReplayOptions {
-            mode,
-            outages: Some(vec![a.outage]),
-            naive_bias: naive,
-            ..ReplayOptions::default()
-        };
-        let mut track = Vec::new();
-        let mut last_t = f64::NEG_INFINITY;
-        let run = replay_against_truth(&dir, truth, &opts, |p| {
-            let t = p.t.as_secs_f64();
-            if let (Some(pos), true) = (
-                p.position.filter(|_| p.heading_deg.is_some()),
-                t - last_t >= 0.1,
-            ) {
-                track.push(pos);
-                last_t = t;
-            }
-        })?;
-        let s = &run.summary;
-        t0 = Some(s.t0);
-        first_summary.get_or_insert((s.poses, s.yaw_lsb_dps));
-        let report = outage_report(&run.samples, truth, a.outage, s.t0)
-            .ok_or(EvalError::OutageOutsideTruth)?;
-        runs.push(Run {
-            name,
-            report,
-            samples: run.samples,
-            track,
-        });
-    }
-
-    println!(
-        "\n  {:<28} {:>10} {:>12} {:>10} {:>14}",
-        "", "end error", "% of dist.", "max error", "heading max"
-    );
-    for r in &runs {
-        let h = r
-            .report
-            .heading_max_deg
-            .map_or("-".into(), |x| format!("{x:.2} deg"));
-        println!(
-            "  {:<28} {:>8.2} m {:>10.2} % {:>8.2} m {:>14}",
-            r.name, r.report.end_error_m, r.report.end_error_pct, r.report.max_error_m, h
-        );
-    }
-    println!(
-        "  ({:.0} m driven during the outage)",
-        runs[0].report.distance_m
-    );
-
-    let series: Vec<Series<'_>> = runs
-        .iter()
-        .zip([AIDED, CONVENTIONAL, NAIVE])
-        .map(|(r, color)| Series {
-            name: r.name,
-            color,
-            track_m: to_local(origin, r.track.iter().copied()),
-            samples: &r.samples,
-        })
-        .collect();
-    let truth_m = to_local(origin, drive.track.iter().copied());
-    let track = a.out.join("track.svg");
-    let error = a.out.join("error.svg");
-    track_svg(&track, "Track: truth and dead reckoning", &truth_m, &series)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let t0 = t0.expect("three runs").as_secs_f64();
-    error_svg(
-        &error,
-        "Horizontal error (GPS outage shaded)",
-        t0,
-        &[a.outage],
-        &series,
-    )
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (runs, first) = offline_runs(&dir, truth, a.outage)?;
+    print_table(&runs);
+    let t0 = first.t0.as_secs_f64();
+    let (track, error) = plots(&a.out, origin, &drive.track, t0, a.outage, &runs)?;
     let page = a.out.join("index.html");
     write_page(&page, "gpsdr demo", STYLE, &body(&dir, a.outage, &runs))?;
     if !a.offline {
-        let (poses, lsb) = first_summary.expect("three runs");
+        let (poses, lsb) = (first.poses, first.yaw_lsb_dps);
         let live = crate::cmd::demo_live::run(&crate::cmd::demo_live::LiveRun {
             drive: &dir,
             outage: a.outage,
@@ -190,6 +113,107 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         page.display()
     );
     Ok(())
+}
+
+/// The drive replayed three ways with GPS cut over `outage`, and the first run's summary.
+fn offline_runs(
+    dir: &Path,
+    truth: &Truth,
+    outage: Outage,
+) -> anyhow::Result<(Vec<Run>, ReplaySummary)> {
+    let mut runs = Vec::new();
+    let mut first = None;
+    for (name, mode, naive) in [
+        (MODE_NAMES[0], AidingMode::MotionAided, false),
+        (MODE_NAMES[1], AidingMode::Conventional, false),
+        ("naive DR (no bias estimate)", AidingMode::MotionAided, true),
+    ] {
+        let opts = ReplayOptions {
+            mode,
+            outages: Some(vec![outage]),
+            naive_bias: naive,
+            ..ReplayOptions::default()
+        };
+        let mut track = Vec::new();
+        let mut last_t = f64::NEG_INFINITY;
+        let run = replay_against_truth(dir, truth, &opts, |p| {
+            let t = p.t.as_secs_f64();
+            if let (Some(pos), true) = (
+                p.position.filter(|_| p.heading_deg.is_some()),
+                t - last_t >= 0.1,
+            ) {
+                track.push(pos);
+                last_t = t;
+            }
+        })?;
+        let s = &run.summary;
+        first.get_or_insert_with(|| s.clone());
+        let report = outage_report(&run.samples, truth, outage, s.t0)
+            .ok_or(EvalError::OutageOutsideTruth)?;
+        runs.push(Run {
+            name,
+            report,
+            samples: run.samples,
+            track,
+        });
+    }
+    Ok((runs, first.expect("three runs")))
+}
+
+fn print_table(runs: &[Run]) {
+    println!(
+        "\n  {:<28} {:>10} {:>12} {:>10} {:>14}",
+        "", "end error", "% of dist.", "max error", "heading max"
+    );
+    for r in runs {
+        let h = r
+            .report
+            .heading_max_deg
+            .map_or("-".into(), |x| format!("{x:.2} deg"));
+        println!(
+            "  {:<28} {:>8.2} m {:>10.2} % {:>8.2} m {:>14}",
+            r.name, r.report.end_error_m, r.report.end_error_pct, r.report.max_error_m, h
+        );
+    }
+    println!(
+        "  ({:.0} m driven during the outage)",
+        runs[0].report.distance_m
+    );
+}
+
+/// `track.svg` and `error.svg` into `out`; returns their paths.
+fn plots(
+    out: &Path,
+    origin: Geodetic,
+    truth_track: &[Geodetic],
+    t0: f64,
+    outage: Outage,
+    runs: &[Run],
+) -> anyhow::Result<(PathBuf, PathBuf)> {
+    let series: Vec<Series<'_>> = runs
+        .iter()
+        .zip([AIDED, CONVENTIONAL, NAIVE])
+        .map(|(r, color)| Series {
+            name: r.name,
+            color,
+            track_m: to_local(origin, r.track.iter().copied()),
+            samples: &r.samples,
+        })
+        .collect();
+    let truth_m = to_local(origin, truth_track.iter().copied());
+    let track = out.join("track.svg");
+    let error = out.join("error.svg");
+    track_svg(&track, "Track: truth and dead reckoning", &truth_m, &series)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    error_svg(
+        &error,
+        "Horizontal error (GPS outage shaded)",
+        t0,
+        &[outage],
+        &series,
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok((track, error))
 }
 
 const STYLE: &str = "body{font-family:sans-serif;max-width:960px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:4px 10px;text-align:right}td:first-child{text-align:left}";

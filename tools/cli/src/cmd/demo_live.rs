@@ -152,22 +152,14 @@ pub struct LiveRun<'a> {
     pub t0_s: f64,
 }
 
-/// Runs the drive through the processes.
-pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
-    let LiveRun {
-        drive,
-        outage,
-        out,
-        speed,
-        lsb_dps,
-        expected,
-        truth,
-        t0_s,
-    } = *r;
-    let [gps_exe, can_exe, daemon_exe] = binaries()?;
-    let live = out.join("live");
-    let _ = std::fs::remove_dir_all(&live);
-    std::fs::create_dir_all(&live).with_context(|| format!("creating {}", live.display()))?;
+/// The GPS log without the outage's sentences and the processes' configurations, in
+/// `live`: (GPS log, sentences cut, gpsdrd.toml, gpsdr-can.toml).
+fn write_inputs(
+    drive: &Path,
+    outage: Outage,
+    lsb_dps: f64,
+    live: &Path,
+) -> anyhow::Result<(PathBuf, usize, PathBuf, PathBuf)> {
     let gps_log = live.join("gps-with-outage.tnmea");
     let cut = cut_gps_log(drive, outage, &gps_log)?;
     let mapping = std::fs::canonicalize(drive.join("mapping.toml"))?;
@@ -181,10 +173,18 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
     )?;
     let can_cfg = live.join("gpsdr-can.toml");
     std::fs::write(&can_cfg, format!("[can]\nmapping = {mapping:?}\n"))?;
-    let bus_cfg = BusConfig {
-        prefix: Some(format!("gpsdrdemo{}_", std::process::id())),
-        root: Some(format!("{}/", live.join("iox2").display())),
-    };
+    Ok((gps_log, cut, daemon_cfg, can_cfg))
+}
+
+/// Starts gpsdrd, gpsdr-can replaying `can_log` at `speed` times real time and gpsdr-gps
+/// replaying the GPS log (`--speed 0`), on the bus `bus_cfg`.
+fn spawn_all(
+    bus_cfg: &BusConfig,
+    [gps_exe, can_exe, daemon_exe]: &[PathBuf; 3],
+    [gps_log, daemon_cfg, can_cfg]: [&Path; 3],
+    can_log: &Path,
+    speed: f64,
+) -> anyhow::Result<Procs> {
     let spawn = |exe: &Path, args: &[&std::ffi::OsStr]| -> anyhow::Result<Child> {
         Command::new(exe)
             .args(args)
@@ -202,6 +202,112 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
             .spawn()
             .with_context(|| format!("starting {}", exe.display()))
     };
+    let speed_arg = speed.to_string();
+    let mut procs = Procs(Vec::new());
+    procs.0.push(spawn(
+        daemon_exe,
+        &["--config".as_ref(), daemon_cfg.as_os_str()],
+    )?);
+    procs.0.push(spawn(
+        can_exe,
+        &[
+            "--config".as_ref(),
+            can_cfg.as_os_str(),
+            "--replay".as_ref(),
+            can_log.as_os_str(),
+            "--speed".as_ref(),
+            speed_arg.as_ref(),
+        ],
+    )?);
+    procs.0.push(spawn(
+        gps_exe,
+        &[
+            "--replay".as_ref(),
+            gps_log.as_os_str(),
+            "--speed".as_ref(),
+            "0".as_ref(),
+        ],
+    )?);
+    Ok(procs)
+}
+
+/// The live poses as CSV rows, and their error against truth through the outage: at
+/// its end, and the largest.
+fn outage_errors(
+    got: &[PoseV1],
+    truth: &Truth,
+    t0_s: f64,
+    outage: Outage,
+) -> (String, Option<f64>, f64) {
+    let (start_s, end_s) = (t0_s + outage.start_s, t0_s + outage.end_s);
+    let mut end_error_m = None;
+    let mut max_error_m: f64 = 0.0;
+    let mut rows =
+        String::from("t_s,lat_deg,lon_deg,heading_deg,speed_mps,fusion_mode,motion_class\n");
+    for p in got {
+        let t = p.header.t_valid_ns as f64 * 1e-9;
+        rows.push_str(&format!(
+            "{:.3},{},{},{},{},{},{}\n",
+            t - t0_s,
+            p.lat_deg,
+            p.lon_deg,
+            p.heading_deg,
+            p.speed_mps,
+            mode_name(p.fusion_mode),
+            class_name(p.motion_class)
+        ));
+        if p.valid_mask & pose_valid::POSITION == 0 || !(start_s..=end_s).contains(&t) {
+            continue;
+        }
+        if let Some((truth_pos, _, _)) = truth.at(t) {
+            let est = Geodetic {
+                lat_deg: p.lat_deg,
+                lon_deg: p.lon_deg,
+                h_m: 0.0,
+            };
+            let e = enu_offset(truth_pos, est).norm_m();
+            max_error_m = max_error_m.max(e);
+            end_error_m = Some(e);
+        }
+    }
+    (rows, end_error_m, max_error_m)
+}
+
+/// One progress line: the pose `p` at `t` seconds from the start, `n` poses so far.
+fn progress(p: &PoseV1, t: f64, n: usize) -> String {
+    format!(
+        "  t {t:6.1} s  {:10.6} {:11.6}  heading {:6.1} deg  {:5.1} m/s  {:<15} {:<11} {:>6} poses",
+        p.lat_deg,
+        p.lon_deg,
+        p.heading_deg,
+        p.speed_mps,
+        mode_name(p.fusion_mode),
+        class_name(p.motion_class),
+        n
+    )
+}
+
+/// Runs the drive through the processes.
+pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
+    let LiveRun {
+        drive,
+        outage,
+        out,
+        speed,
+        lsb_dps,
+        expected,
+        truth,
+        t0_s,
+    } = *r;
+    let [gps_exe, can_exe, daemon_exe] = binaries()?;
+    let live = out.join("live");
+    let _ = std::fs::remove_dir_all(&live);
+    std::fs::create_dir_all(&live).with_context(|| format!("creating {}", live.display()))?;
+    let (gps_log, cut, daemon_cfg, can_cfg) = write_inputs(drive, outage, lsb_dps, &live)?;
+    let bus_cfg = BusConfig {
+        prefix: Some(format!("gpsdrdemo{}_", std::process::id())),
+        root: Some(format!("{}/", live.join("iox2").display())),
+    };
     println!(
         "\nlive: gpsdrd, gpsdr-can --replay and gpsdr-gps --replay as separate processes at {speed} \
          times real time ({cut} GPS sentences of the outage removed from the log)"
@@ -213,33 +319,13 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
         .context("creating the WaitSet")?;
     let guard = waitset.attach_notification(poses.listener())?;
     let tick = waitset.attach_interval(Duration::from_millis(250))?;
-    let speed_arg = speed.to_string();
-    let mut procs = Procs(Vec::new());
-    procs.0.push(spawn(
-        &daemon_exe,
-        &["--config".as_ref(), daemon_cfg.as_os_str()],
-    )?);
-    procs.0.push(spawn(
-        &can_exe,
-        &[
-            "--config".as_ref(),
-            can_cfg.as_os_str(),
-            "--replay".as_ref(),
-            drive.join("can.log").as_os_str(),
-            "--speed".as_ref(),
-            speed_arg.as_ref(),
-        ],
-    )?);
-    procs.0.push(spawn(
-        &gps_exe,
-        &[
-            "--replay".as_ref(),
-            gps_log.as_os_str(),
-            "--speed".as_ref(),
-            "0".as_ref(),
-        ],
-    )?);
-
+    let procs = spawn_all(
+        &bus_cfg,
+        &[gps_exe, can_exe, daemon_exe],
+        [&gps_log, &daemon_cfg, &can_cfg],
+        &drive.join("can.log"),
+        speed,
+    )?;
     let start = Instant::now();
     let mut got: Vec<PoseV1> = Vec::with_capacity(expected);
     let mut last_new = Instant::now();
@@ -272,17 +358,7 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
             let (lead, end) = if tty { ("\r", "") } else { ("", "\n") };
             if tty || t >= next_log_s {
                 next_log_s = (t / 10.0).floor() * 10.0 + 10.0;
-                let _ = write!(
-                stdout,
-                "{lead}  t {t:6.1} s  {:10.6} {:11.6}  heading {:6.1} deg  {:5.1} m/s  {:<15} {:<11} {:>6} poses",
-                p.lat_deg,
-                p.lon_deg,
-                p.heading_deg,
-                p.speed_mps,
-                mode_name(p.fusion_mode),
-                class_name(p.motion_class),
-                got.len()
-            );
+                let _ = write!(stdout, "{lead}{}", progress(p, t, got.len()));
                 let _ = write!(stdout, "{end}");
                 let _ = stdout.flush();
             }
@@ -309,38 +385,7 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
         bail!("no pose arrived from the live pipeline within 20 s");
     }
 
-    // The error against truth through the outage.
-    let (start_s, end_s) = (t0_s + outage.start_s, t0_s + outage.end_s);
-    let mut end_error_m = None;
-    let mut max_error_m: f64 = 0.0;
-    let mut rows =
-        String::from("t_s,lat_deg,lon_deg,heading_deg,speed_mps,fusion_mode,motion_class\n");
-    for p in &got {
-        let t = p.header.t_valid_ns as f64 * 1e-9;
-        rows.push_str(&format!(
-            "{:.3},{},{},{},{},{},{}\n",
-            t - t0_s,
-            p.lat_deg,
-            p.lon_deg,
-            p.heading_deg,
-            p.speed_mps,
-            mode_name(p.fusion_mode),
-            class_name(p.motion_class)
-        ));
-        if p.valid_mask & pose_valid::POSITION == 0 || !(start_s..=end_s).contains(&t) {
-            continue;
-        }
-        if let Some((truth_pos, _, _)) = truth.at(t) {
-            let est = Geodetic {
-                lat_deg: p.lat_deg,
-                lon_deg: p.lon_deg,
-                h_m: 0.0,
-            };
-            let e = enu_offset(truth_pos, est).norm_m();
-            max_error_m = max_error_m.max(e);
-            end_error_m = Some(e);
-        }
-    }
+    let (rows, end_error_m, max_error_m) = outage_errors(&got, truth, t0_s, outage);
     let csv = live.join("poses.csv");
     std::fs::write(&csv, rows).with_context(|| format!("writing {}", csv.display()))?;
     Ok(LiveResult {

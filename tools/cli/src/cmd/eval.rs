@@ -107,8 +107,8 @@ fn simulate(
     Ok(())
 }
 
-pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
-    let started = Instant::now();
+/// The drive folders to evaluate: those given, then one simulated per seed.
+fn drive_dirs(a: &EvalArgs, started: Instant) -> anyhow::Result<Vec<PathBuf>> {
     let mut dirs = a.dirs.clone();
     let sensor_table = match &a.sensor_table {
         Some(f) => {
@@ -121,29 +121,36 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         }
         None => None,
     };
-    if let (Some(name), Some(SeedRange(lo, hi))) = (&a.scenario, a.seeds) {
-        for seed in lo..=hi {
-            let tilt = match (a.tilted, &a.sensor_table) {
-                (true, None) => "-tilted".to_string(),
-                (t, Some(f)) => format!(
-                    "{}-{}",
-                    if t { "-tilted" } else { "" },
-                    f.file_stem().and_then(|x| x.to_str()).unwrap_or("table")
-                ),
-                (false, None) => String::new(),
-            };
-            let out = a.work.join(format!("{name}{tilt}-{seed}"));
-            eprintln!(
-                "gpsdr eval: simulating {name} seed {seed} ({} of {}, {:.0} s so far)",
-                seed - lo + 1,
-                hi - lo + 1,
-                started.elapsed().as_secs_f64()
-            );
-            simulate(name, seed, a.tilted, sensor_table.as_ref(), &out)
-                .with_context(|| format!("simulating {name} seed {seed}"))?;
-            dirs.push(out);
-        }
+    let (Some(name), Some(SeedRange(lo, hi))) = (&a.scenario, a.seeds) else {
+        return Ok(dirs);
+    };
+    let tilt = match (a.tilted, &a.sensor_table) {
+        (true, None) => "-tilted".to_string(),
+        (t, Some(f)) => format!(
+            "{}-{}",
+            if t { "-tilted" } else { "" },
+            f.file_stem().and_then(|x| x.to_str()).unwrap_or("table")
+        ),
+        (false, None) => String::new(),
+    };
+    for seed in lo..=hi {
+        let out = a.work.join(format!("{name}{tilt}-{seed}"));
+        eprintln!(
+            "gpsdr eval: simulating {name} seed {seed} ({} of {}, {:.0} s so far)",
+            seed - lo + 1,
+            hi - lo + 1,
+            started.elapsed().as_secs_f64()
+        );
+        simulate(name, seed, a.tilted, sensor_table.as_ref(), &out)
+            .with_context(|| format!("simulating {name} seed {seed}"))?;
+        dirs.push(out);
     }
+    Ok(dirs)
+}
+
+pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let dirs = drive_dirs(a, started)?;
     if dirs.is_empty() {
         bail!("nothing to evaluate: give drive folders, or --scenario NAME --seeds A..B");
     }

@@ -21,8 +21,8 @@ use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
 use gpsdr_fusion::{AidingMode, Navigator};
-use gpsdr_ipc_types::wire::{PlainBytes, as_bytes, from_bytes};
-use gpsdr_ipc_types::{GpsFixV1, GyroSampleV1, PoseV1, WheelSampleV1};
+use gpsdr_ipc_types::zerocopy::IntoBytes;
+use gpsdr_ipc_types::{GpsFixV1, GyroSampleV1, Message, PoseV1, WheelSampleV1};
 use serde::{Deserialize, Serialize};
 
 use crate::calibration::{self, CalibrationFile};
@@ -181,9 +181,9 @@ impl Recorder {
     /// One input, as it goes to the core.
     pub fn write(&mut self, input: &Input) -> Result<(), RecordingError> {
         let (kind, bytes) = match input {
-            Input::Gyro(m) => (KIND_GYRO, as_bytes(m)),
-            Input::Wheel(m) => (KIND_WHEEL, as_bytes(m)),
-            Input::Gps(m) => (KIND_GPS, as_bytes(m)),
+            Input::Gyro(m) => (KIND_GYRO, m.as_bytes()),
+            Input::Wheel(m) => (KIND_WHEEL, m.as_bytes()),
+            Input::Gps(m) => (KIND_GPS, m.as_bytes()),
         };
         self.out
             .write_all(&[kind])
@@ -351,9 +351,9 @@ impl Recording {
     }
 }
 
-fn decode<T: PlainBytes>(b: &[u8]) -> T {
+fn decode<T: Message>(b: &[u8]) -> T {
     // The length was chosen from the kind, so this cannot fail.
-    from_bytes(b).unwrap_or_default()
+    T::read_from_bytes(b).unwrap_or_default()
 }
 
 /// Reads until `buf` is full or the end; returns how many bytes came.

@@ -76,11 +76,13 @@ impl<T: Inspect, const N: usize> Inspect for [T; N] {
     }
 }
 
-/// Declares a `#[repr(C)]`, `ZeroCopySend` struct with its [`Layout`] and [`Inspect`].
+/// Declares a `#[repr(C)]`, `ZeroCopySend` struct with its [`Layout`] and [`Inspect`], and
+/// zerocopy's `IntoBytes`, `FromBytes` and `Immutable` (its bytes, and a value from any bytes).
 ///
 /// Only doc comments are allowed on fields; every field is `pub`. Padding fields are
-/// named `_pad…` and must be written out: `tests/layout.rs` checks that the fields
-/// tile the struct with no implicit padding.
+/// named `_pad…` and must be written out: the `IntoBytes` derive refuses a struct with
+/// implicit padding at compile time, and `tests/layout.rs` checks that the fields tile
+/// the struct and pins every offset.
 #[macro_export]
 #[doc(hidden)]
 macro_rules! c_struct {
@@ -94,7 +96,17 @@ macro_rules! c_struct {
     ) => {
         $(#[doc = $doc])*
         #[repr(C)]
-        #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+        #[derive(
+            Debug,
+            Clone,
+            Copy,
+            PartialEq,
+            Default,
+            ZeroCopySend,
+            ::zerocopy::IntoBytes,
+            ::zerocopy::FromBytes,
+            ::zerocopy::Immutable,
+        )]
         $(#[type_name($tn)])?
         pub struct $name {
             $( $(#[doc = $fdoc])* pub $field: $ty, )*

@@ -19,8 +19,8 @@
 //!   set. Nothing uses NaN for "unset". [`Default`] is all zeros: nothing valid.
 //! - **Enums are `u8` fields** with named constants (e.g. [`pose::motion_class`]): an
 //!   out-of-range byte in shared memory must never be undefined behaviour.
-//! - **Layouts**: `#[repr(C)]`, explicit `_pad…` fields (always zero), no implicit padding,
-//!   sizes multiples of 8. Size, alignment and every offset are pinned by `tests/layout.rs`;
+//! - **Layouts**: `#[repr(C)]`, explicit `_pad…` fields (always zero), no implicit padding
+//!   (zerocopy's `IntoBytes` derive refuses padding at compile time), sizes multiples of 8. Size, alignment and every offset are pinned by `tests/layout.rs`;
 //!   iceoryx2 itself compares only the type name, size and alignment. Once a release
 //!   publishes a layout, a change to it means a new type name (`gpsdr.Pose.v2`).
 //! - **C**: `include/gpsdr.h` is generated from these types ([`c_header::render`]) by
@@ -44,10 +44,12 @@ pub mod services;
 pub mod shm_guard;
 pub mod status;
 pub mod wheel;
-pub mod wire;
 
 /// The iceoryx2 this crate is built against, for WaitSets and the like in its users.
 pub use iceoryx2;
+/// The zerocopy the messages derive from: `IntoBytes::as_bytes` and
+/// `FromBytes::read_from_bytes` give and read a message's bytes (see [`Message`]).
+pub use zerocopy;
 
 pub use bus::{Bus, BusConfig, TopicPublisher, TopicSubscriber};
 pub use gps_fix::GpsFixV1;

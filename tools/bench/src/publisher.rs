@@ -17,9 +17,9 @@ use gpsdr_daemon::drive_messages::DriveMessages;
 use gpsdr_daemon::merge::Input;
 use gpsdr_decode::drive_folder::{DriveConfig, DriveFolder};
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL, GPS_FIX};
+use gpsdr_ipc_types::zerocopy::IntoBytes;
 use gpsdr_ipc_types::{GpsFixV1, GyroSampleV1, WheelSampleV1};
 
-use crate::bytes::as_bytes;
 use crate::clock::{mono_ns, s_to_ns, sleep_until};
 use crate::iox;
 use crate::records;
@@ -81,9 +81,9 @@ impl Sink {
             (Sink::Iox(s), Input::Gyro(g)) => s.gyro.send(*g),
             (Sink::Iox(s), Input::Wheel(w)) => s.wheel.send(*w),
             (Sink::Iox(s), Input::Gps(f)) => s.gps.send(*f),
-            (Sink::Uds(fd), Input::Gyro(g)) => Ok(uds::send(fd, as_bytes(g))?),
-            (Sink::Uds(fd), Input::Wheel(w)) => Ok(uds::send(fd, as_bytes(w))?),
-            (Sink::Uds(fd), Input::Gps(f)) => Ok(uds::send(fd, as_bytes(f))?),
+            (Sink::Uds(fd), Input::Gyro(g)) => Ok(uds::send(fd, g.as_bytes())?),
+            (Sink::Uds(fd), Input::Wheel(w)) => Ok(uds::send(fd, w.as_bytes())?),
+            (Sink::Uds(fd), Input::Gps(f)) => Ok(uds::send(fd, f.as_bytes())?),
         }
     }
 }

@@ -12,9 +12,10 @@ use gpsdr_daemon::feeder::{Feeder, nav_config};
 use gpsdr_daemon::merge::{Input, Merger};
 use gpsdr_fusion::{AidingMode, Navigator};
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL, GPS_FIX};
+use gpsdr_ipc_types::zerocopy::{FromBytes, IntoBytes};
 use gpsdr_ipc_types::{GpsFixV1, GyroSampleV1, PoseV1, WheelSampleV1};
 
-use crate::bytes::{GPS_BYTES, GYRO_BYTES, WHEEL_BYTES, as_bytes, from_bytes};
+use crate::bytes::{GPS_BYTES, GYRO_BYTES, WHEEL_BYTES};
 use crate::clock::mono_ns;
 use crate::relay_iox::echo;
 use crate::uds;
@@ -92,9 +93,13 @@ pub fn run(path: &Path, mapping: Option<&Path>) -> Result<()> {
                     uds::Recv::Closed => break 'outer,
                 };
                 let input = match n {
-                    GYRO_BYTES => from_bytes::<GyroSampleV1>(&buf[..n]).map(Input::Gyro),
-                    WHEEL_BYTES => from_bytes::<WheelSampleV1>(&buf[..n]).map(Input::Wheel),
-                    GPS_BYTES => from_bytes::<GpsFixV1>(&buf[..n]).map(Input::Gps),
+                    GYRO_BYTES => GyroSampleV1::read_from_bytes(&buf[..n])
+                        .ok()
+                        .map(Input::Gyro),
+                    WHEEL_BYTES => WheelSampleV1::read_from_bytes(&buf[..n])
+                        .ok()
+                        .map(Input::Wheel),
+                    GPS_BYTES => GpsFixV1::read_from_bytes(&buf[..n]).ok().map(Input::Gps),
                     _ => None,
                 };
                 let Some(input) = input else { continue };
@@ -131,7 +136,7 @@ pub fn run(path: &Path, mapping: Option<&Path>) -> Result<()> {
 }
 
 fn fan_out(subs: &[OwnedFd], pose: &PoseV1) -> Result<()> {
-    let b = as_bytes(pose);
+    let b = pose.as_bytes();
     for s in subs {
         uds::send(s, b)?;
     }

@@ -11,9 +11,10 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use gpsdr_ipc_types::PoseV1;
 use gpsdr_ipc_types::services::FUSION_POSE;
+use gpsdr_ipc_types::zerocopy::FromBytes;
 use iceoryx2::prelude::*;
 
-use crate::bytes::{POSE_BYTES, from_bytes};
+use crate::bytes::POSE_BYTES;
 use crate::clock::mono_ns;
 use crate::records::{self, Record};
 use crate::{iox, uds};
@@ -109,7 +110,7 @@ pub fn run_uds(path: &Path, capacity: usize, out: &Path) -> Result<()> {
             match uds::recv(&fd, &mut buf, false)? {
                 uds::Recv::Packet(n) => {
                     if n == POSE_BYTES
-                        && let Some(p) = from_bytes::<PoseV1>(&buf[..n])
+                        && let Some(p) = PoseV1::read_from_bytes(&buf[..n]).ok()
                     {
                         log.push(record(&p, mono_ns(), false));
                     }

@@ -1,6 +1,7 @@
 //! # gpsdr-decode: sensor bytes to samples, shared by replay and the live sensors
 //!
-//! - NMEA 0183 lines to one [`gps_fix::GpsFix`] per receiver cycle ([`gps_epoch`]).
+//! - NMEA 0183 lines to one [`gps_fix::GpsFix`] per receiver cycle ([`gps_epoch`]); and
+//!   the other way, the sentences the simulator and `gpsdr nmea-out` write ([`nmea_write`]).
 //! - CAN frames to wheel, yaw-rate and direction samples through a DBC file and a
 //!   per-car mapping ([`can_signal`], [`can_mapping`]).
 //! - The log formats: candump `-l` text ([`candump`]) and timestamped NMEA ([`tnmea`]);
@@ -23,6 +24,7 @@ pub mod gps_fix;
 pub mod gps_log;
 pub mod gps_time;
 pub mod nmea_line;
+pub mod nmea_write;
 pub mod tnmea;
 pub mod trusted_file;
 pub mod truth;

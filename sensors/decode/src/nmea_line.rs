@@ -80,7 +80,7 @@ pub fn parse_line(raw: &[u8]) -> Result<Line, LineReject> {
     let star = line.rfind('*').ok_or(LineReject::Truncated)?;
     let hex = line.get(star + 1..star + 3).ok_or(LineReject::Truncated)?;
     let found = u8::from_str_radix(hex, 16).map_err(|_| LineReject::Truncated)?;
-    let computed = line.as_bytes()[1..star].iter().fold(0u8, |a, b| a ^ b);
+    let computed = checksum(&line[1..star]);
     if computed != found {
         return Err(LineReject::BadChecksum { computed, found });
     }
@@ -97,10 +97,14 @@ pub fn parse_line(raw: &[u8]) -> Result<Line, LineReject> {
     }
 }
 
-/// A sentence from its body (between `$` and `*`), with its checksum: `$body*hh`.
+/// The checksum of a sentence's body (between `$` and `*`): the XOR of its bytes.
+pub fn checksum(body: &str) -> u8 {
+    body.bytes().fold(0, |a, b| a ^ b)
+}
+
+/// A sentence from its body (between `$` and `*`), with its checksum: `$body*HH`.
 pub fn with_checksum(body: &str) -> String {
-    let c = body.bytes().fold(0u8, |a, b| a ^ b);
-    format!("${body}*{c:02X}")
+    format!("${body}*{:02X}", checksum(body))
 }
 
 /// `raw` without its trailing `\r` and `\n` bytes.

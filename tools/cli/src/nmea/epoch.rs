@@ -2,14 +2,18 @@
 //! an epoch. This is the policy of `gpsdr nmea-out`: how gpsdr's fusion modes read to
 //! navigation software that only knows GPS receivers.
 
+use gpsdr_decode::nmea_write::{Dialect, Gga, Gsa, GsaFixMode, ModeIndicator, Rmc, RmcStatus, Vtg};
 use gpsdr_ipc_types::gps_fix::{fix_quality, gps_fix_valid};
 use gpsdr_ipc_types::pose::{fusion_mode, pose_flags, pose_valid};
 use gpsdr_ipc_types::{GpsFixV1, PoseV1};
 
-use super::sentence::{Gga, Gsa, GsaFixMode, ModeIndicator, Rmc, RmcStatus, Vtg};
-
-/// The talker: GPS. Older software reads nothing else.
-const TALKER: &str = "GP";
+/// Talker GPS (older software reads nothing else); minutes of latitude and longitude
+/// with 5 decimals (1.9 cm of latitude); km/h with 2.
+const DIALECT: Dialect = Dialect {
+    talker: "GP",
+    minute_decimals: 5,
+    kmh_decimals: 2,
+};
 /// A fix older than this (pose time minus fix time) says nothing about the satellites now.
 const RECEIVER_INFO_MAX_AGE_NS: i64 = 2_000_000_000;
 /// Below this speed over ground the course is the car's heading, not the velocity's direction.
@@ -112,8 +116,9 @@ fn ground_track(pose: &PoseV1) -> (Option<f64>, Option<f64>) {
     (Some(speed), course)
 }
 
-/// The epoch's sentences for `pose`, in the order GGA, RMC, VTG, GSA (gpsd 3.22 needs
-/// GGA before RMC: it reads an RMC with no satellites counted yet as no fix).
+/// The epoch's sentences for `pose`, each with its `\r\n`, in the order GGA, RMC, VTG, GSA
+/// (gpsd 3.22 needs GGA before RMC: it reads an RMC with no satellites counted yet as no
+/// fix).
 pub fn sentences(
     pose: &PoseV1,
     receiver: Option<&ReceiverInfo>,
@@ -180,11 +185,12 @@ pub fn sentences(
             lat_lon_deg: position,
             quality,
             sats_used,
-            hdop: dops.and_then(|r| r.hdop),
+            hdop: dops.and_then(|r| r.hdop).map(f64::from),
             alt_msl_m: altitude,
             geoid_sep_m,
+            dgps_station: None,
         }
-        .sentence(TALKER),
+        .sentence(&DIALECT),
         Rmc {
             utc_ns,
             status,
@@ -193,26 +199,27 @@ pub fn sentences(
             course_deg: course,
             mode,
         }
-        .sentence(TALKER),
+        .sentence(&DIALECT),
         Vtg {
             course_deg: course,
             speed_over_ground_mps: speed,
             mode,
         }
-        .sentence(TALKER),
+        .sentence(&DIALECT),
     ];
     if opts.gsa {
         out.push(
             Gsa {
                 mode: gsa_mode,
-                pdop: dops.and_then(|r| r.pdop),
-                hdop: dops.and_then(|r| r.hdop),
-                vdop: dops.and_then(|r| r.vdop),
+                prns: Vec::new(),
+                pdop: dops.and_then(|r| r.pdop).map(f64::from),
+                hdop: dops.and_then(|r| r.hdop).map(f64::from),
+                vdop: dops.and_then(|r| r.vdop).map(f64::from),
             }
-            .sentence(TALKER),
+            .sentence(&DIALECT),
         );
     }
-    out
+    out.into_iter().map(|s| s + "\r\n").collect()
 }
 
 /// Picks the poses that start an epoch: the first pose in each period of the epoch clock

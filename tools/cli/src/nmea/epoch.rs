@@ -116,6 +116,61 @@ fn ground_track(pose: &PoseV1) -> (Option<f64>, Option<f64>) {
     (Some(speed), course)
 }
 
+/// How a receiver would say a fix of this kind was made (GGA quality and satellites,
+/// the mode indicator, RMC status, GSA mode).
+struct Said {
+    quality: u8,
+    sats_used: Option<u8>,
+    mode: ModeIndicator,
+    status: RmcStatus,
+    gsa_mode: GsaFixMode,
+}
+
+fn said(
+    kind: FixKind,
+    receiver: Option<&ReceiverInfo>,
+    three_d: bool,
+    opts: &EpochOptions,
+) -> Said {
+    match kind {
+        FixKind::None => Said {
+            quality: 0,
+            sats_used: Some(0),
+            mode: ModeIndicator::NotValid,
+            status: RmcStatus::Warning,
+            gsa_mode: GsaFixMode::NoFix,
+        },
+        FixKind::Gps => {
+            let differential = receiver.is_some_and(|r| r.differential);
+            Said {
+                quality: if differential { 2 } else { 1 },
+                sats_used: receiver.and_then(|r| r.sats_used),
+                mode: if differential {
+                    ModeIndicator::Differential
+                } else {
+                    ModeIndicator::Autonomous
+                },
+                status: RmcStatus::Valid,
+                gsa_mode: if three_d {
+                    GsaFixMode::ThreeD
+                } else {
+                    GsaFixMode::TwoD
+                },
+            }
+        }
+        FixKind::DeadReckoning => Said {
+            quality: 6,
+            sats_used: Some(0),
+            mode: ModeIndicator::Estimated,
+            status: match opts.rmc_status_in_dr {
+                RmcStatusInDr::V => RmcStatus::Warning,
+                RmcStatusInDr::A => RmcStatus::Valid,
+            },
+            gsa_mode: GsaFixMode::TwoD,
+        },
+    }
+}
+
 /// The epoch's sentences for `pose`, each with its `\r\n`, in the order GGA, RMC, VTG, GSA
 /// (gpsd 3.22 needs GGA before RMC: it reads an RMC with no satellites counted yet as no
 /// fix).
@@ -139,44 +194,14 @@ pub fn sentences(
     let geoid_sep_m = receiver
         .and_then(|r| r.geoid_sep_m)
         .filter(|_| altitude.is_some());
-    let (quality, sats_used, mode, status, gsa_mode) = match kind {
-        FixKind::None => (
-            0,
-            Some(0),
-            ModeIndicator::NotValid,
-            RmcStatus::Warning,
-            GsaFixMode::NoFix,
-        ),
-        FixKind::Gps => {
-            let differential = receiver.is_some_and(|r| r.differential);
-            let three_d = altitude.is_some() && pose.flags & pose_flags::ALTITUDE_HELD == 0;
-            (
-                if differential { 2 } else { 1 },
-                receiver.and_then(|r| r.sats_used),
-                if differential {
-                    ModeIndicator::Differential
-                } else {
-                    ModeIndicator::Autonomous
-                },
-                RmcStatus::Valid,
-                if three_d {
-                    GsaFixMode::ThreeD
-                } else {
-                    GsaFixMode::TwoD
-                },
-            )
-        }
-        FixKind::DeadReckoning => (
-            6,
-            Some(0),
-            ModeIndicator::Estimated,
-            match opts.rmc_status_in_dr {
-                RmcStatusInDr::V => RmcStatus::Warning,
-                RmcStatusInDr::A => RmcStatus::Valid,
-            },
-            GsaFixMode::TwoD,
-        ),
-    };
+    let three_d = altitude.is_some() && pose.flags & pose_flags::ALTITUDE_HELD == 0;
+    let Said {
+        quality,
+        sats_used,
+        mode,
+        status,
+        gsa_mode,
+    } = said(kind, receiver, three_d, opts);
     // Dilutions of precision describe satellites in use: none during dead reckoning.
     let dops = receiver.filter(|_| kind == FixKind::Gps);
     let mut out = vec![

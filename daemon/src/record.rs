@@ -69,11 +69,7 @@ impl RecordingMeta {
             gpsdr_version: env!("CARGO_PKG_VERSION").to_owned(),
             vehicle_id: vehicle_id.to_owned(),
             mapping_hash: mapping_hash.to_owned(),
-            mode: match mode {
-                AidingMode::MotionAided => "motion-aided",
-                AidingMode::Conventional => "conventional",
-            }
-            .to_owned(),
+            mode: mode.name().to_owned(),
             yaw_lsb_dps,
             pulse_modulus,
             metres_per_pulse,
@@ -81,11 +77,8 @@ impl RecordingMeta {
     }
 
     fn aiding_mode(&self) -> Result<AidingMode, RecordingError> {
-        match self.mode.as_str() {
-            "motion-aided" => Ok(AidingMode::MotionAided),
-            "conventional" => Ok(AidingMode::Conventional),
-            m => Err(RecordingError::Meta(format!("mode {m:?}"))),
-        }
+        AidingMode::from_name(&self.mode)
+            .ok_or_else(|| RecordingError::Meta(format!("mode {:?}", self.mode)))
     }
 }
 

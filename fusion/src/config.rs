@@ -19,11 +19,20 @@ pub enum AidingMode {
 }
 
 impl AidingMode {
-    pub fn name(self) -> &'static str {
+    /// Both modes, motion-aided first (the order of every table and plot).
+    pub const ALL: [AidingMode; 2] = [AidingMode::MotionAided, AidingMode::Conventional];
+
+    /// The mode's one spelling, in configuration files, flags, recordings and reports.
+    pub const fn name(self) -> &'static str {
         match self {
             AidingMode::MotionAided => "motion-aided",
             AidingMode::Conventional => "conventional",
         }
+    }
+
+    /// The mode named `name` ([`AidingMode::name`]), if any.
+    pub fn from_name(name: &str) -> Option<AidingMode> {
+        AidingMode::ALL.into_iter().find(|m| m.name() == name)
     }
 }
 

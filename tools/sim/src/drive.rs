@@ -7,7 +7,7 @@ use crate::scenario::{Scenario, resolve_zones};
 use crate::sensors::rate::{gyro_voltage, quantise};
 use crate::sensors::wheels::sample_times;
 use crate::sensors::{
-    GpsFix, GpsModel, GpsZone, GyroVoltageSample, RateDraw, RateErrors, WheelPulseSample,
+    GpsModel, GpsZone, GyroVoltageSample, RateDraw, RateErrors, SimFix, WheelPulseSample,
     WheelSpeedSample, Wheels, YawRateSample,
 };
 use crate::table::SensorTable;
@@ -85,7 +85,7 @@ pub struct Drive {
     pub gyro_voltage: Vec<GyroVoltageSample>,
     pub wheel_pulses: Vec<WheelPulseSample>,
     pub wheel_speeds: Vec<WheelSpeedSample>,
-    pub gps: Vec<GpsFix>,
+    pub gps: Vec<SimFix>,
 }
 
 impl Drive {

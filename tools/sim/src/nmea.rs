@@ -26,7 +26,7 @@
 use gpsdr_decode::nmea_write::{Dialect, Gga, Gsa, GsaFixMode, ModeIndicator, Rmc, RmcStatus, Vtg};
 use gpsdr_units::MonoTime;
 
-use crate::sensors::GpsFix;
+use crate::sensors::SimFix;
 
 /// How the SiRFstarIII writes: talker `GP`, 4 decimals of minutes, km/h with one.
 pub const SIRF: Dialect = Dialect {
@@ -47,7 +47,7 @@ pub struct NmeaLine {
 }
 
 /// The four sentences of one epoch (`$...*hh`, no line end).
-pub fn epoch_sentences(f: &GpsFix, utc_start_s: i64, vdop_factor: f64) -> [String; 4] {
+pub fn epoch_sentences(f: &SimFix, utc_start_s: i64, vdop_factor: f64) -> [String; 4] {
     let utc_s = utc_start_s + f.t_valid.as_secs_f64().round() as i64;
     let utc_ns = Some(utc_s * 1_000_000_000);
     let fix = f.valid;
@@ -110,7 +110,7 @@ pub fn epoch_sentences(f: &GpsFix, utc_start_s: i64, vdop_factor: f64) -> [Strin
 }
 
 /// Every line of the drive with its receive time, in order.
-pub fn lines(fixes: &[GpsFix], utc_start_s: i64, vdop_factor: f64, baud: f64) -> Vec<NmeaLine> {
+pub fn lines(fixes: &[SimFix], utc_start_s: i64, vdop_factor: f64, baud: f64) -> Vec<NmeaLine> {
     let s_per_char = 10.0 / baud;
     let mut out = Vec::with_capacity(fixes.len() * 4);
     for f in fixes {
@@ -133,7 +133,7 @@ mod tests {
 
     #[test]
     fn an_epoch_reads_as_sirf_writes_it_with_a_fix_and_without() {
-        let mut f = GpsFix {
+        let mut f = SimFix {
             t_valid: MonoTime::from_secs_f64(12.0),
             t_receive: MonoTime::from_secs_f64(12.1),
             valid: true,

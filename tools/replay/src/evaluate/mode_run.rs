@@ -10,10 +10,10 @@ use crate::eval::{Collector, Sample, Truth};
 use crate::{ReplayOptions, ReplaySummary, replay};
 
 /// The modes compared, in the order of every per-mode array (`[aided, conventional]`).
-pub const MODES: [AidingMode; 2] = [AidingMode::MotionAided, AidingMode::Conventional];
+pub const MODES: [AidingMode; 2] = AidingMode::ALL;
 
 /// The modes' names in text, the table's `mode` column and the plots' legends.
-pub const MODE_NAMES: [&str; 2] = ["motion-aided", "conventional"];
+pub const MODE_NAMES: [&str; 2] = [MODES[0].name(), MODES[1].name()];
 
 /// One run against the truth: the evaluation samples (at most one per 0.1 s) and the
 /// replay's summary.

@@ -49,9 +49,9 @@ impl ZoneKind {
     }
 }
 
-/// What the receiver outputs for one epoch.
+/// A simulated fix: what the simulated receiver outputs for one epoch.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GpsFix {
+pub struct SimFix {
     /// Time of validity on the drive clock (a whole second).
     pub t_valid: MonoTime,
     /// When the epoch's first byte leaves the receiver.
@@ -124,7 +124,7 @@ impl GpsModel {
     }
 
     /// Every epoch of the drive.
-    pub fn fixes(&mut self, tr: &Trajectory, geo: &Ellipsoid) -> Vec<GpsFix> {
+    pub fn fixes(&mut self, tr: &Trajectory, geo: &Ellipsoid) -> Vec<SimFix> {
         let dt = 1.0 / self.p.rate_hz;
         let n = (tr.duration_s() * self.p.rate_hz).floor() as u64;
         (0..=n)
@@ -132,7 +132,7 @@ impl GpsModel {
             .collect()
     }
 
-    fn epoch(&mut self, t_s: f64, dt: f64, tr: &Trajectory, geo: &Ellipsoid) -> GpsFix {
+    fn epoch(&mut self, t_s: f64, dt: f64, tr: &Trajectory, geo: &Ellipsoid) -> SimFix {
         let p = self.p.clone();
         // The error processes run whether or not a fix is output.
         let e = self.east.step(dt, &mut self.rng);
@@ -179,7 +179,7 @@ impl GpsModel {
 
         if self.blocked(t_s) {
             self.held = None;
-            return GpsFix {
+            return SimFix {
                 t_valid,
                 t_receive,
                 valid: false,
@@ -214,7 +214,7 @@ impl GpsModel {
             self.held = None;
         }
         self.last_course = course;
-        GpsFix {
+        SimFix {
             t_valid,
             t_receive,
             valid: true,

@@ -4,6 +4,6 @@ pub mod gps;
 pub mod rate;
 pub mod wheels;
 
-pub use gps::{GpsFix, GpsModel, GpsZone, ZoneKind};
+pub use gps::{GpsModel, GpsZone, SimFix, ZoneKind};
 pub use rate::{GyroVoltageSample, RateDraw, RateErrors, YawRateSample};
 pub use wheels::{Direction, WheelPulseSample, WheelSpeedSample, Wheels};

@@ -17,9 +17,6 @@ use crate::clock::monotonic_now;
 use crate::message::Message;
 use crate::services::{ServiceSpec, Topic, event_id};
 
-type PubSubFactory<T> =
-    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
-
 /// Where the bus lives. Processes see each other only with equal settings.
 ///
 /// The default is iceoryx2's own (`/tmp/iceoryx2/`, `/dev/shm/iox2_*`). Tests and parallel
@@ -260,51 +257,66 @@ impl Bus {
         })
     }
 
-    fn service_name(spec: &ServiceSpec) -> Result<ServiceName, PortOpenError> {
-        ServiceName::new(spec.name)
-            .map_err(|_| PortOpenError::InvalidServiceName { service: spec.name })
-    }
-
     fn open_publish_subscribe<T: Message>(
         &self,
         spec: &ServiceSpec,
-    ) -> Result<
-        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
-        PortOpenError,
-    > {
-        self.node
-            .service_builder(&Self::service_name(spec)?)
-            .publish_subscribe::<T>()
-            .history_size(spec.history_size)
-            .subscriber_max_buffer_size(spec.subscriber_max_buffer_size)
-            .max_publishers(spec.max_publishers)
-            .max_subscribers(spec.max_subscribers)
-            .open_or_create()
-            .map_err(|source| PortOpenError::PublishSubscribe {
-                service: spec.name,
-                source,
-            })
+    ) -> Result<PubSubFactory<T>, PortOpenError> {
+        open_publish_subscribe(&self.node, spec)
     }
 
-    fn open_event(
-        &self,
-        spec: &ServiceSpec,
-    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, PortOpenError>
-    {
-        self.node
-            .service_builder(&Self::service_name(spec)?)
-            .event()
-            .max_notifiers(spec.max_publishers)
-            .max_listeners(spec.max_subscribers)
-            .notifier_created_event(EventId::new(event_id::NOTIFIER_CREATED))
-            .notifier_dropped_event(EventId::new(event_id::NOTIFIER_DROPPED))
-            .notifier_dead_event(EventId::new(event_id::NOTIFIER_DEAD))
-            .open_or_create()
-            .map_err(|source| PortOpenError::Event {
-                service: spec.name,
-                source,
-            })
+    fn open_event(&self, spec: &ServiceSpec) -> Result<EventFactory, PortOpenError> {
+        open_event(&self.node, spec)
     }
+}
+
+/// A publish-subscribe service's factory on gpsdr's bus.
+pub type PubSubFactory<T> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
+/// An event service's factory on gpsdr's bus.
+pub type EventFactory = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+
+fn service_name(spec: &ServiceSpec) -> Result<ServiceName, PortOpenError> {
+    ServiceName::new(spec.name)
+        .map_err(|_| PortOpenError::InvalidServiceName { service: spec.name })
+}
+
+/// The publish-subscribe service of `spec` with the table's settings, on `node`: how
+/// every gpsdr port (and the benchmarks' bare iceoryx2 relay) opens it.
+pub fn open_publish_subscribe<T: Message>(
+    node: &Node<ipc::Service>,
+    spec: &ServiceSpec,
+) -> Result<PubSubFactory<T>, PortOpenError> {
+    node.service_builder(&service_name(spec)?)
+        .publish_subscribe::<T>()
+        .history_size(spec.history_size)
+        .subscriber_max_buffer_size(spec.subscriber_max_buffer_size)
+        .max_publishers(spec.max_publishers)
+        .max_subscribers(spec.max_subscribers)
+        .open_or_create()
+        .map_err(|source| PortOpenError::PublishSubscribe {
+            service: spec.name,
+            source,
+        })
+}
+
+/// The event service of the same name as `spec`'s, with the table's settings and
+/// gpsdr's notifier event ids, on `node`.
+pub fn open_event(
+    node: &Node<ipc::Service>,
+    spec: &ServiceSpec,
+) -> Result<EventFactory, PortOpenError> {
+    node.service_builder(&service_name(spec)?)
+        .event()
+        .max_notifiers(spec.max_publishers)
+        .max_listeners(spec.max_subscribers)
+        .notifier_created_event(EventId::new(event_id::NOTIFIER_CREATED))
+        .notifier_dropped_event(EventId::new(event_id::NOTIFIER_DROPPED))
+        .notifier_dead_event(EventId::new(event_id::NOTIFIER_DEAD))
+        .open_or_create()
+        .map_err(|source| PortOpenError::Event {
+            service: spec.name,
+            source,
+        })
 }
 
 /// One sequence of `header.seq` numbers, from 0, shared by the publishers made with it

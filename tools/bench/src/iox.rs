@@ -5,7 +5,6 @@
 //! data), so that `gpsdrd` can take the bare relay's place in the same layout.
 
 use anyhow::{Context, Result, anyhow};
-use gpsdr_ipc_types::services::event_id;
 use gpsdr_ipc_types::{Message, ServiceSpec};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -13,9 +12,8 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
-type PubSub<T> =
-    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
-type Event = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+use gpsdr_ipc_types::bus::{self, EventFactory as Event, PubSubFactory as PubSub};
+use gpsdr_ipc_types::services::event_id;
 
 /// A node on the bus of `prefix` and `root` (a run's own, so runs never share files).
 pub fn node(name: &str, prefix: &str, root: &str) -> Result<Node<ipc::Service>> {
@@ -38,33 +36,14 @@ pub fn node(name: &str, prefix: &str, root: &str) -> Result<Node<ipc::Service>> 
         .map_err(|e| anyhow!("creating the iceoryx2 node {name}: {e:?}"))
 }
 
-fn service_name(spec: &ServiceSpec) -> Result<ServiceName> {
-    ServiceName::new(spec.name).map_err(|e| anyhow!("service name {}: {e:?}", spec.name))
-}
-
 /// The publish-subscribe service, as `gpsdr_ipc_types::Bus` opens it.
 pub fn pubsub<T: Message>(node: &Node<ipc::Service>, spec: &ServiceSpec) -> Result<PubSub<T>> {
-    node.service_builder(&service_name(spec)?)
-        .publish_subscribe::<T>()
-        .history_size(spec.history_size)
-        .subscriber_max_buffer_size(spec.subscriber_max_buffer_size)
-        .max_publishers(spec.max_publishers)
-        .max_subscribers(spec.max_subscribers)
-        .open_or_create()
-        .map_err(|e| anyhow!("opening {}: {e:?}", spec.name))
+    bus::open_publish_subscribe(node, spec).with_context(|| format!("opening {}", spec.name))
 }
 
 /// The event service of the same name, as `gpsdr_ipc_types::Bus` opens it.
 pub fn event(node: &Node<ipc::Service>, spec: &ServiceSpec) -> Result<Event> {
-    node.service_builder(&service_name(spec)?)
-        .event()
-        .max_notifiers(spec.max_publishers)
-        .max_listeners(spec.max_subscribers)
-        .notifier_created_event(EventId::new(event_id::NOTIFIER_CREATED))
-        .notifier_dropped_event(EventId::new(event_id::NOTIFIER_DROPPED))
-        .notifier_dead_event(EventId::new(event_id::NOTIFIER_DEAD))
-        .open_or_create()
-        .map_err(|e| anyhow!("opening the event service {}: {e:?}", spec.name))
+    bus::open_event(node, spec).with_context(|| format!("opening the event service {}", spec.name))
 }
 
 /// A publisher and its notifier: send, then wake the listeners.

@@ -1,6 +1,26 @@
 //! Closing a filter window: classification and the heading filter's updates.
 
 use super::*;
+use crate::history::HistoryEntry;
+use crate::motion_window::MotionWindow;
+
+/// A closed window's interval as its heading measurements take it: the gyro model's
+/// values are those at the close, before a turn that ended in it was applied.
+struct ClosedWindow {
+    t_start: MonoTime,
+    t_end: MonoTime,
+    /// The history at the window's start and end.
+    a: HistoryEntry,
+    b: HistoryEntry,
+    dt_s: f64,
+    /// Raw gyro integral over the interval with the current bias, input units x s.
+    i_v: f64,
+    /// The gyro's yaw change over the interval with the current model, deg.
+    gyro_dtheta_deg: f64,
+    /// The current scale factor, deg/s per input unit.
+    sf_dps_per_unit: f64,
+    class: MotionClass,
+}
 
 impl Navigator {
     /// Entries older than this are never looked up for heading or position again.
@@ -33,14 +53,46 @@ impl Navigator {
         };
         self.window_start_raw_int = Some(b.raw_int);
         let dt = (t_end - t_start).as_secs_f64();
-        // The yaw-rate statistics the class is decided on are those of exactly the
-        // interval the measurement will use. The accumulator holds the samples
-        // *received* since the last close; a window closed by a fix ends at its time of
-        // validity but is closed when the fix arrives, up to 0.75 s later (receiver
-        // latency and a 4800 baud NMEA epoch), so its samples were the interval's shifted
-        // by that much: at a corner's end the samples said straight while the interval
-        // still held the corner's tail, and the zero-rate update took 3 to 10 deg of
-        // turning for gyro error (docs/ACCURACY.md, the garage's loop closure).
+        self.set_interval_yaw_rate(&mut w, a, b, dt);
+        // With the current model over the whole interval (see HistoryEntry::raw_int).
+        let i_v = (b.raw_int - a.raw_int) - self.gyro.bias_units * dt;
+        let gyro_dtheta = self.gyro.sf_dps_per_unit * i_v;
+        let sf = self.gyro.sf_dps_per_unit;
+        let class = classify(&w, self.bias_estimate(), &self.cfg.classifier);
+        self.motion_class = class;
+        let closed = ClosedWindow {
+            t_start,
+            t_end,
+            a,
+            b,
+            dt_s: dt,
+            i_v,
+            gyro_dtheta_deg: gyro_dtheta,
+            sf_dps_per_unit: sf,
+            class,
+        };
+        let i_true = self.true_scale_integral(&closed, fix);
+        self.heading_filter.predict(dt, i_true, sf);
+        self.velocity_filter.predict(dt);
+        self.apply_turn_if_over(&closed, fix);
+        self.update_heading_for_class(&closed, &w, fix);
+    }
+
+    /// The yaw-rate statistics the class is decided on are those of exactly the
+    /// interval the measurement will use. The accumulator holds the samples
+    /// *received* since the last close; a window closed by a fix ends at its time of
+    /// validity but is closed when the fix arrives, up to 0.75 s later (receiver
+    /// latency and a 4800 baud NMEA epoch), so its samples were the interval's shifted
+    /// by that much: at a corner's end the samples said straight while the interval
+    /// still held the corner's tail, and the zero-rate update took 3 to 10 deg of
+    /// turning for gyro error (docs/ACCURACY.md, the garage's loop closure).
+    fn set_interval_yaw_rate(
+        &self,
+        w: &mut MotionWindow,
+        a: HistoryEntry,
+        b: HistoryEntry,
+        dt: f64,
+    ) {
         if dt > 0.0 && w.gyro_samples > 0 {
             let nominal = self.cfg.gyro.model;
             let mean =
@@ -49,40 +101,38 @@ impl Navigator {
             w.yaw_rate_mean_dps = mean;
             w.yaw_rate_std_dps = var.max(0.0).sqrt();
         }
-        // With the current model over the whole interval (see HistoryEntry::raw_int).
-        let i_v = (b.raw_int - a.raw_int) - self.gyro.bias_units * dt;
-        let gyro_dtheta = self.gyro.sf_dps_per_unit * i_v;
-        let sf = self.gyro.sf_dps_per_unit;
-        let class = classify(&w, self.bias_estimate(), &self.cfg.classifier);
-        self.motion_class = class;
-        // Phi's scale column is the *true* integral of (V - V_bias) (decision 6 as in
-        // H): zero where the car stands or drives straight, the GPS yaw change over the
-        // window where the course is usable at both ends, else the gyro's own
-        // estimate. The gyro's own `i_v` carries the bias error times T, which while the
-        // bias is unknown couples the scale to the heading (a straight drive with a
-        // 0.45 deg/s bias error ran the scale 35 % off before the first turn).
+    }
+
+    /// Phi's scale column is the *true* integral of (V - V_bias) (decision 6 as in
+    /// H): zero where the car stands or drives straight, the GPS yaw change over the
+    /// window where the course is usable at both ends, else the gyro's own
+    /// estimate. The gyro's own `i_v` carries the bias error times T, which while the
+    /// bias is unknown couples the scale to the heading (a straight drive with a
+    /// 0.45 deg/s bias error ran the scale 35 % off before the first turn).
+    fn true_scale_integral(&self, closed: &ClosedWindow, fix: Option<FixRef>) -> f64 {
         let gps_yaw = match (
             fix.filter(|f| f.usable_course),
             self.prev_fix.filter(|p| p.usable_course),
         ) {
-            (Some(f), Some(p)) if p.t_valid == t_start => f
+            (Some(f), Some(p)) if p.t_valid == closed.t_start => f
                 .course_deg
                 .zip(p.course_deg)
                 .map(|(c1, c0)| -heading_diff_deg(c1, c0)),
             _ => None,
         };
-        let i_true = match (class, gps_yaw) {
+        match (closed.class, gps_yaw) {
             (MotionClass::Stop | MotionClass::Straight, _) => 0.0,
-            (_, Some(g)) => g / sf,
-            (_, None) => i_v,
-        };
-        self.heading_filter.predict(dt, i_true, sf);
-        self.velocity_filter.predict(dt);
+            (_, Some(g)) => g / closed.sf_dps_per_unit,
+            (_, None) => closed.i_v,
+        }
+    }
 
-        // A turn that ended (or grew too long) is applied over its whole interval
-        // (decision 10). It ends at the end of the first window after it when that
-        // window's course is usable, where the yaw rate is low again, so receiver
-        // smoothing lag and the antenna lever arm cancel; else where the turn stopped.
+    /// A turn that ended (or grew too long) is applied over its whole interval
+    /// (decision 10). It ends at the end of the first window after it when that
+    /// window's course is usable, where the yaw rate is low again, so receiver
+    /// smoothing lag and the antenna lever arm cancel; else where the turn stopped.
+    fn apply_turn_if_over(&mut self, closed: &ClosedWindow, fix: Option<FixRef>) {
+        let (class, t_start, t_end) = (closed.class, closed.t_start, closed.t_end);
         let too_long = self
             .turn
             .is_some_and(|t| (t_end - t.t_start).as_secs_f64() > self.cfg.max_turn_s);
@@ -101,99 +151,131 @@ impl Navigator {
             }
             self.apply_turn(turn, t_turn_end);
         }
+    }
 
+    /// The heading filter's measurement for the window's class.
+    fn update_heading_for_class(
+        &mut self,
+        closed: &ClosedWindow,
+        w: &MotionWindow,
+        fix: Option<FixRef>,
+    ) {
         let aided = self.cfg.mode == AidingMode::MotionAided;
         let usable = fix.filter(|f| f.usable_course);
         // A gyro gap inside the window: its yaw change is unknown, so no zero-rate or
         // turn measurement; GPS course, independent of the gyro, still sets the heading.
-        if self.last_gyro_gap.is_some_and(|tg| tg > t_start) {
+        if self.last_gyro_gap.is_some_and(|tg| tg > closed.t_start) {
             self.turn = None;
             if let Some(f) = usable {
                 self.absolute_update(f);
             }
             return;
         }
-        match class {
+        match closed.class {
             MotionClass::Stop | MotionClass::Straight if aided => {
-                let stopped = class == MotionClass::Stop;
-                let (c, inn) = self.heading_filter.update_zero_rate(
-                    gyro_dtheta,
-                    dt,
-                    sf,
-                    stopped,
-                    w.odo_speed_mps(),
-                );
-                self.apply_heading(c);
-                let kind = if stopped {
-                    UpdateKind::ZeroRateStop
-                } else {
-                    UpdateKind::ZeroRateStraight
-                };
-                self.record(t_end, kind, inn);
-                if self.cfg.absolute_heading_when_course_usable
-                    && let Some(f) = usable
-                {
-                    self.absolute_update(f);
-                }
+                self.zero_rate_update(closed, w, usable);
             }
             MotionClass::Stop | MotionClass::Straight => {
                 if let Some(f) = usable {
                     self.absolute_update(f);
                 }
             }
-            MotionClass::Turn => {
-                if let (Some(f), Some(prev)) = (usable, self.prev_fix.filter(|p| p.usable_course)) {
-                    let (Some(c1), Some(c0)) = (f.course_deg, prev.course_deg) else {
-                        return;
-                    };
-                    // Course is clockwise; the filter's yaw is counter-clockwise.
-                    let step = -heading_diff_deg(c1, c0);
-                    match self.turn.as_mut() {
-                        Some(t) => {
-                            t.gps_dtheta_deg += step;
-                            t.last_sigma_deg = f.course_sigma_deg;
-                        }
-                        None => {
-                            // The turn began inside the window before this one (its
-                            // mean stayed under the turn threshold): start at that
-                            // window's start where its course is usable, where the yaw
-                            // rate is still low, as the end is extended past the turn, so
-                            // receiver smoothing lag and lever arm cancel at both ends.
-                            // Started at `prev`, already in the turn, the course lag of
-                            // the onset went into the scale (simulator garage, tuning
-                            // seeds: 1.0 % mean scale error at the ramp against 0.7 %).
-                            let lead = self.prev_prev_fix.filter(|pp| {
-                                pp.usable_course
-                                    && pp.t_valid < prev.t_valid
-                                    && (prev.t_valid - pp.t_valid).as_secs_f64() < 2.5
-                                    && self.history.covers(pp.t_valid)
-                            });
-                            self.turn =
-                                Some(match lead.and_then(|pp| pp.course_deg.map(|c| (pp, c))) {
-                                    Some((pp, cpp)) => TurnAccum {
-                                        t_start: pp.t_valid,
-                                        gps_dtheta_deg: step - heading_diff_deg(c0, cpp),
-                                        start_sigma_deg: pp.course_sigma_deg,
-                                        last_sigma_deg: f.course_sigma_deg,
-                                    },
-                                    None => TurnAccum {
-                                        t_start: prev.t_valid.max(t_start),
-                                        gps_dtheta_deg: step,
-                                        start_sigma_deg: prev.course_sigma_deg,
-                                        last_sigma_deg: f.course_sigma_deg,
-                                    },
-                                })
-                        }
-                    }
-                }
-            }
+            MotionClass::Turn => self.extend_turn(closed.t_start, usable),
             MotionClass::Transition => {
                 if let Some(f) = usable {
                     self.absolute_update(f);
                 }
             }
-            MotionClass::GpsBlocked if aided => self.wheel_turn_update(&w, a, b, dt, i_v),
+            MotionClass::GpsBlocked if aided => {
+                self.wheel_turn_update(w, closed.a, closed.b, closed.dt_s, closed.i_v);
+            }
             MotionClass::GpsBlocked | MotionClass::GpsLowSpeed => {}
+        }
+    }
+
+    /// Standing or driving straight, the gyro's yaw change is its error.
+    fn zero_rate_update(
+        &mut self,
+        closed: &ClosedWindow,
+        w: &MotionWindow,
+        usable: Option<FixRef>,
+    ) {
+        let stopped = closed.class == MotionClass::Stop;
+        let (c, inn) = self.heading_filter.update_zero_rate(
+            closed.gyro_dtheta_deg,
+            closed.dt_s,
+            closed.sf_dps_per_unit,
+            stopped,
+            w.odo_speed_mps(),
+        );
+        self.apply_heading(c);
+        let kind = if stopped {
+            UpdateKind::ZeroRateStop
+        } else {
+            UpdateKind::ZeroRateStraight
+        };
+        self.record(closed.t_end, kind, inn);
+        if self.cfg.absolute_heading_when_course_usable
+            && let Some(f) = usable
+        {
+            self.absolute_update(f);
+        }
+    }
+
+    /// In a turn, the GPS yaw change between this fix and the previous one joins the
+    /// turn's, or starts it.
+    fn extend_turn(&mut self, t_start: MonoTime, usable: Option<FixRef>) {
+        let (Some(f), Some(prev)) = (usable, self.prev_fix.filter(|p| p.usable_course)) else {
+            return;
+        };
+        let (Some(c1), Some(c0)) = (f.course_deg, prev.course_deg) else {
+            return;
+        };
+        // Course is clockwise; the filter's yaw is counter-clockwise.
+        let step = -heading_diff_deg(c1, c0);
+        match self.turn.as_mut() {
+            Some(t) => {
+                t.gps_dtheta_deg += step;
+                t.last_sigma_deg = f.course_sigma_deg;
+            }
+            None => self.turn = Some(self.start_turn(f, prev, c0, step, t_start)),
+        }
+    }
+
+    /// The turn began inside the window before this one (its mean stayed under the
+    /// turn threshold): start at that window's start where its course is usable,
+    /// where the yaw rate is still low, as the end is extended past the turn, so
+    /// receiver smoothing lag and lever arm cancel at both ends. Started at `prev`,
+    /// already in the turn, the course lag of the onset went into the scale
+    /// (simulator garage, tuning seeds: 1.0 % mean scale error at the ramp against
+    /// 0.7 %).
+    fn start_turn(
+        &self,
+        f: FixRef,
+        prev: FixRef,
+        c0: f64,
+        step: f64,
+        t_start: MonoTime,
+    ) -> TurnAccum {
+        let lead = self.prev_prev_fix.filter(|pp| {
+            pp.usable_course
+                && pp.t_valid < prev.t_valid
+                && (prev.t_valid - pp.t_valid).as_secs_f64() < 2.5
+                && self.history.covers(pp.t_valid)
+        });
+        match lead.and_then(|pp| pp.course_deg.map(|c| (pp, c))) {
+            Some((pp, cpp)) => TurnAccum {
+                t_start: pp.t_valid,
+                gps_dtheta_deg: step - heading_diff_deg(c0, cpp),
+                start_sigma_deg: pp.course_sigma_deg,
+                last_sigma_deg: f.course_sigma_deg,
+            },
+            None => TurnAccum {
+                t_start: prev.t_valid.max(t_start),
+                gps_dtheta_deg: step,
+                start_sigma_deg: prev.course_sigma_deg,
+                last_sigma_deg: f.course_sigma_deg,
+            },
         }
     }
 

@@ -252,6 +252,188 @@ fn wheel_names(
     [fl.clone(), fr.clone(), rl.clone(), rr.clone()]
 }
 
+/// A wheel-speed signal's layout with its unit folded into the scaling: `value()`
+/// gives m/s.
+fn speed_layout_mps(
+    m: &can_dbc::Message,
+    s: &can_dbc::Signal,
+    name: String,
+) -> Result<SignalLayout, MappingError> {
+    let mut l = layout(m, s)?;
+    let to_mps = match s.unit.to_ascii_lowercase().as_str() {
+        "km/h" | "kph" | "kmh" => kmh_to_mps(1.0),
+        "m/s" => 1.0,
+        _ => {
+            return Err(MappingError::Unit {
+                signal: name,
+                unit: s.unit.clone(),
+                expected: "km/h, kph or m/s",
+            });
+        }
+    };
+    // Fold the unit into the scaling: value() gives m/s.
+    l.factor *= to_mps;
+    l.offset *= to_mps;
+    Ok(l)
+}
+
+/// The mapping's checksum algorithm.
+fn checksum_kind(
+    name: Option<&str>,
+) -> Result<Option<crate::can_monitor::ChecksumKind>, MappingError> {
+    match name {
+        None => Ok(None),
+        Some("honda") => Ok(Some(crate::can_monitor::ChecksumKind::Honda)),
+        Some(other) => Err(MappingError::Checksum(other.to_owned())),
+    }
+}
+
+impl Wheels {
+    /// `[what]` against the DBC; `speeds` checks each signal's unit and scales it to m/s.
+    fn resolve(
+        dbc: &can_dbc::Dbc,
+        w: &WheelsConfig,
+        what: &'static str,
+        speeds: bool,
+    ) -> Result<Self, MappingError> {
+        let m = find_message(dbc, &w.message)?;
+        let mut signals = [None; 4];
+        for (slot, name) in signals
+            .iter_mut()
+            .zip(wheel_names(&w.fl, &w.fr, &w.rl, &w.rr))
+        {
+            let Some(name) = name else { continue };
+            let s = find_signal(m, &name)?;
+            if speeds {
+                *slot = Some(speed_layout_mps(m, s, name)?);
+            } else {
+                *slot = Some(layout(m, s)?);
+            }
+        }
+        if signals.iter().all(Option::is_none) {
+            return Err(MappingError::NoWheel(what));
+        }
+        Ok(Wheels {
+            id: message_id(m),
+            signals,
+        })
+    }
+}
+
+impl Yaw {
+    /// `[yaw_rate]` against the DBC.
+    fn resolve(dbc: &can_dbc::Dbc, y: &YawConfig) -> Result<Self, MappingError> {
+        let m = find_message(dbc, &y.message)?;
+        let s = find_signal(m, &y.signal)?;
+        let to_dps = yaw_to_dps(s, y)?;
+        let sign = match y.sign.as_str() {
+            "ccw" => YawSign::CounterClockwisePositive,
+            "cw" => YawSign::ClockwisePositive,
+            other => return Err(MappingError::Sign(other.to_owned())),
+        };
+        Ok(Yaw {
+            id: message_id(m),
+            signal: layout(m, s)?,
+            sign,
+            to_dps,
+        })
+    }
+}
+
+/// Deg/s per unit of the yaw-rate signal: the DBC's unit, or the mapping's where
+/// the DBC states none (the two must agree where both do).
+fn yaw_to_dps(s: &can_dbc::Signal, y: &YawConfig) -> Result<f64, MappingError> {
+    let unit = match (s.unit.trim(), &y.unit) {
+        ("", Some(u)) => u.clone(),
+        (dbc_unit, Some(u)) if !dbc_unit.eq_ignore_ascii_case(u) => {
+            return Err(MappingError::Unit {
+                signal: y.signal.clone(),
+                unit: s.unit.clone(),
+                expected: "the unit the mapping names",
+            });
+        }
+        (dbc_unit, _) => dbc_unit.to_owned(),
+    };
+    match unit.to_ascii_lowercase().as_str() {
+        "deg/s" | "deg/sec" | "degps" => Ok(1.0),
+        "rad/s" => Ok(180.0 / core::f64::consts::PI),
+        _ => Err(MappingError::Unit {
+            signal: y.signal.clone(),
+            unit,
+            expected: "deg/s or rad/s (set `unit` when the DBC has none)",
+        }),
+    }
+}
+
+impl Direction {
+    /// `[direction]` against the DBC.
+    fn resolve(dbc: &can_dbc::Dbc, d: &DirectionConfig) -> Result<Self, MappingError> {
+        match d {
+            DirectionConfig::Gear {
+                message,
+                signal,
+                reverse,
+            } => Self::gear(dbc, message, signal, reverse),
+            DirectionConfig::Wheel {
+                message,
+                fl,
+                fr,
+                rl,
+                rr,
+                forward,
+                reverse,
+            } => {
+                let m = find_message(dbc, message)?;
+                let mut signals = [None; 4];
+                for (slot, name) in signals.iter_mut().zip(wheel_names(fl, fr, rl, rr)) {
+                    if let Some(name) = name {
+                        *slot = Some(layout(m, find_signal(m, &name)?)?);
+                    }
+                }
+                if signals.iter().all(Option::is_none) {
+                    return Err(MappingError::NoWheel("direction.wheel"));
+                }
+                Ok(Direction::Wheel {
+                    id: message_id(m),
+                    signals,
+                    forward: *forward,
+                    reverse: *reverse,
+                })
+            }
+        }
+    }
+
+    /// A gear signal, reversing at the raw values the DBC's value table gives the
+    /// `reverse` names.
+    fn gear(
+        dbc: &can_dbc::Dbc,
+        message: &str,
+        signal: &str,
+        reverse: &[String],
+    ) -> Result<Self, MappingError> {
+        let m = find_message(dbc, message)?;
+        let s = find_signal(m, signal)?;
+        let table = dbc
+            .value_descriptions_for_signal(m.id, signal)
+            .unwrap_or(&[]);
+        let mut reverse_raw = Vec::new();
+        for r in reverse {
+            let v = table.iter().find(|d| &d.description == r).ok_or_else(|| {
+                MappingError::NoGearValue {
+                    signal: signal.to_owned(),
+                    value: r.clone(),
+                }
+            })?;
+            reverse_raw.push(v.id);
+        }
+        Ok(Direction::Gear {
+            id: message_id(m),
+            signal: layout(m, s)?,
+            reverse_raw,
+        })
+    }
+}
+
 impl CarMapping {
     /// Parses the mapping TOML and the DBC text, and resolves one against the other.
     pub fn load(mapping_toml: &str, dbc_text: &str) -> Result<Self, MappingError> {
@@ -262,56 +444,15 @@ impl CarMapping {
 
     pub fn resolve(cfg: &MappingConfig, dbc: &can_dbc::Dbc) -> Result<Self, MappingError> {
         let mut notes = Vec::new();
-        let wheels = |w: &WheelsConfig,
-                      what: &'static str,
-                      unit_check: bool|
-         -> Result<Wheels, MappingError> {
-            let m = find_message(dbc, &w.message)?;
-            let mut signals = [None; 4];
-            for (slot, name) in signals
-                .iter_mut()
-                .zip(wheel_names(&w.fl, &w.fr, &w.rl, &w.rr))
-            {
-                let Some(name) = name else { continue };
-                let s = find_signal(m, &name)?;
-                if unit_check {
-                    let mut l = layout(m, s)?;
-                    let to_mps = match s.unit.to_ascii_lowercase().as_str() {
-                        "km/h" | "kph" | "kmh" => kmh_to_mps(1.0),
-                        "m/s" => 1.0,
-                        _ => {
-                            return Err(MappingError::Unit {
-                                signal: name,
-                                unit: s.unit.clone(),
-                                expected: "km/h, kph or m/s",
-                            });
-                        }
-                    };
-                    // Fold the unit into the scaling: value() gives m/s.
-                    l.factor *= to_mps;
-                    l.offset *= to_mps;
-                    *slot = Some(l);
-                } else {
-                    *slot = Some(layout(m, s)?);
-                }
-            }
-            if signals.iter().all(Option::is_none) {
-                return Err(MappingError::NoWheel(what));
-            }
-            Ok(Wheels {
-                id: message_id(m),
-                signals,
-            })
-        };
         let speeds = cfg
             .wheel_speed
             .as_ref()
-            .map(|w| wheels(w, "wheel_speed", true))
+            .map(|w| Wheels::resolve(dbc, w, "wheel_speed", true))
             .transpose()?;
         let pulses = cfg
             .wheel_pulses
             .as_ref()
-            .map(|w| wheels(w, "wheel_pulses", false))
+            .map(|w| Wheels::resolve(dbc, w, "wheel_pulses", false))
             .transpose()?;
         if speeds.is_none() && pulses.is_none() {
             return Err(MappingError::NoWheelSource);
@@ -329,43 +470,7 @@ impl CarMapping {
                 );
                 None
             }
-            Some(y) => {
-                let m = find_message(dbc, &y.message)?;
-                let s = find_signal(m, &y.signal)?;
-                let unit = match (s.unit.trim(), &y.unit) {
-                    ("", Some(u)) => u.clone(),
-                    (dbc_unit, Some(u)) if !dbc_unit.eq_ignore_ascii_case(u) => {
-                        return Err(MappingError::Unit {
-                            signal: y.signal.clone(),
-                            unit: s.unit.clone(),
-                            expected: "the unit the mapping names",
-                        });
-                    }
-                    (dbc_unit, _) => dbc_unit.to_owned(),
-                };
-                let to_dps = match unit.to_ascii_lowercase().as_str() {
-                    "deg/s" | "deg/sec" | "degps" => 1.0,
-                    "rad/s" => 180.0 / core::f64::consts::PI,
-                    _ => {
-                        return Err(MappingError::Unit {
-                            signal: y.signal.clone(),
-                            unit,
-                            expected: "deg/s or rad/s (set `unit` when the DBC has none)",
-                        });
-                    }
-                };
-                let sign = match y.sign.as_str() {
-                    "ccw" => YawSign::CounterClockwisePositive,
-                    "cw" => YawSign::ClockwisePositive,
-                    other => return Err(MappingError::Sign(other.to_owned())),
-                };
-                Some(Yaw {
-                    id: message_id(m),
-                    signal: layout(m, s)?,
-                    sign,
-                    to_dps,
-                })
-            }
+            Some(y) => Some(Yaw::resolve(dbc, y)?),
         };
 
         let direction = match &cfg.direction {
@@ -373,58 +478,7 @@ impl CarMapping {
                 notes.push("no direction source: reversing is not detected".to_owned());
                 None
             }
-            Some(DirectionConfig::Gear {
-                message,
-                signal,
-                reverse,
-            }) => {
-                let m = find_message(dbc, message)?;
-                let s = find_signal(m, signal)?;
-                let table = dbc
-                    .value_descriptions_for_signal(m.id, signal)
-                    .unwrap_or(&[]);
-                let mut reverse_raw = Vec::new();
-                for r in reverse {
-                    let v = table.iter().find(|d| &d.description == r).ok_or_else(|| {
-                        MappingError::NoGearValue {
-                            signal: signal.clone(),
-                            value: r.clone(),
-                        }
-                    })?;
-                    reverse_raw.push(v.id);
-                }
-                Some(Direction::Gear {
-                    id: message_id(m),
-                    signal: layout(m, s)?,
-                    reverse_raw,
-                })
-            }
-            Some(DirectionConfig::Wheel {
-                message,
-                fl,
-                fr,
-                rl,
-                rr,
-                forward,
-                reverse,
-            }) => {
-                let m = find_message(dbc, message)?;
-                let mut signals = [None; 4];
-                for (slot, name) in signals.iter_mut().zip(wheel_names(fl, fr, rl, rr)) {
-                    if let Some(name) = name {
-                        *slot = Some(layout(m, find_signal(m, &name)?)?);
-                    }
-                }
-                if signals.iter().all(Option::is_none) {
-                    return Err(MappingError::NoWheel("direction.wheel"));
-                }
-                Some(Direction::Wheel {
-                    id: message_id(m),
-                    signals,
-                    forward: *forward,
-                    reverse: *reverse,
-                })
-            }
+            Some(d) => Some(Direction::resolve(dbc, d)?),
         };
         let mut sizes: Vec<(u32, usize)> = dbc
             .messages
@@ -444,11 +498,7 @@ impl CarMapping {
         let ids = mapping.ids();
         sizes.retain(|(id, _)| ids.contains(id));
         mapping.sizes = sizes;
-        let checksum = match cfg.checksum.as_deref() {
-            None => None,
-            Some("honda") => Some(crate::can_monitor::ChecksumKind::Honda),
-            Some(other) => return Err(MappingError::Checksum(other.to_owned())),
-        };
+        let checksum = checksum_kind(cfg.checksum.as_deref())?;
         for m in dbc.messages.iter().filter(|m| ids.contains(&message_id(m))) {
             if let Some(i) = crate::can_monitor::MessageIntegrity::from_dbc(m, checksum) {
                 mapping.integrity.push(i);

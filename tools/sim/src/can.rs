@@ -265,63 +265,185 @@ pub struct CanStats {
     pub frames: u64,
 }
 
-/// Write the drive's `can.log` (candump -l, `# clock=drive`, interface can0).
-pub fn write_can_log(d: &Drive, w: impl Write) -> Result<CanStats, CanError> {
-    let car = d.options.car;
-    let files = car_files(car);
-    let mapping = CarMapping::load(files.mapping_toml, files.dbc_text)?;
-    let dbc = can_dbc::Dbc::try_from(files.dbc_text).map_err(|e| CanError::Dbc(e.to_string()))?;
-    let speeds_mapping = match car {
-        Car::Hyundai => CarMapping::load(HYUNDAI_SPEEDS_MAPPING, HYUNDAI_DBC)?,
-        Car::Toyota => mapping.clone(),
-    };
+/// An encoded frame's id and length (its data written into the caller's buffer).
+type Encoded = Result<(u32, usize), CanError>;
 
+/// The car's own messages: the layouts that encode them, and their ids and lengths.
+struct CarEncoding {
+    mapping: CarMapping,
+    speeds_mapping: CarMapping,
     // Layouts the mapping does not encode.
-    let spd_alive = match car {
-        Car::Hyundai => Some([
-            signal(&dbc, "WHL_SPD11", "WHL_SPD_AliveCounter_LSB")?,
-            signal(&dbc, "WHL_SPD11", "WHL_SPD_AliveCounter_MSB")?,
-        ]),
-        Car::Toyota => None,
-    };
-    let (alive, pulses, dirs, gear) = match car {
-        Car::Hyundai => (
-            Some(signal(&dbc, "ESP12", "ESP12_AliveCounter")?),
-            Some([
-                signal(&dbc, "WHL_PUL11", "WHL_PUL_FL")?,
-                signal(&dbc, "WHL_PUL11", "WHL_PUL_FR")?,
-                signal(&dbc, "WHL_PUL11", "WHL_PUL_RL")?,
-                signal(&dbc, "WHL_PUL11", "WHL_PUL_RR")?,
-            ]),
-            Some([
-                signal(&dbc, "WHL_PUL11", "WHL_DIR_FL")?,
-                signal(&dbc, "WHL_PUL11", "WHL_DIR_FR")?,
-                signal(&dbc, "WHL_PUL11", "WHL_DIR_RL")?,
-                signal(&dbc, "WHL_PUL11", "WHL_DIR_RR")?,
-            ]),
-            None,
-        ),
-        Car::Toyota => (None, None, None, Some(signal(&dbc, "GEAR_PACKET", "GEAR")?)),
-    };
-    let modulus = mapping.pulse_modulus.unwrap_or(1 << 8);
-    let (yaw_id, yaw_len, pul_id, spd_id, spd_len, gear_id) = match car {
-        Car::Hyundai => (0x220, 8, 0x387, 0x386, 8, 0),
-        Car::Toyota => (0x024, 8, 0, 0x0AA, 8, 0x3BC),
-    };
-    let own: Vec<u32> = match car {
-        Car::Hyundai => vec![yaw_id, pul_id, spd_id],
-        Car::Toyota => vec![yaw_id, spd_id, gear_id],
-    };
+    spd_alive: Option<[SignalLayout; 2]>,
+    alive: Option<SignalLayout>,
+    pulses: Option<[SignalLayout; 4]>,
+    dirs: Option<[SignalLayout; 4]>,
+    gear: Option<SignalLayout>,
+    /// Pulse counters wrap at this count.
+    modulus: u64,
+    yaw_len: usize,
+    pul_id: u32,
+    spd_len: usize,
+    gear_id: u32,
+    /// The ids of the car's own messages, which unrelated traffic leaves out.
+    own: Vec<u32>,
+}
 
-    let (from_s, to_s) = d.window_s();
-    let from_ns = MonoTime::from_secs_f64(from_s).as_ns();
-    let to_ns = if to_s.is_finite() {
-        MonoTime::from_secs_f64(to_s).as_ns()
-    } else {
-        i64::MAX
-    };
-    let first_k = |period: i64, phase: i64| (from_ns - phase + period - 1).div_euclid(period);
+impl CarEncoding {
+    fn load(car: Car) -> Result<Self, CanError> {
+        let files = car_files(car);
+        let mapping = CarMapping::load(files.mapping_toml, files.dbc_text)?;
+        let dbc =
+            can_dbc::Dbc::try_from(files.dbc_text).map_err(|e| CanError::Dbc(e.to_string()))?;
+        let speeds_mapping = match car {
+            Car::Hyundai => CarMapping::load(HYUNDAI_SPEEDS_MAPPING, HYUNDAI_DBC)?,
+            Car::Toyota => mapping.clone(),
+        };
 
+        // Layouts the mapping does not encode.
+        let spd_alive = match car {
+            Car::Hyundai => Some([
+                signal(&dbc, "WHL_SPD11", "WHL_SPD_AliveCounter_LSB")?,
+                signal(&dbc, "WHL_SPD11", "WHL_SPD_AliveCounter_MSB")?,
+            ]),
+            Car::Toyota => None,
+        };
+        let (alive, pulses, dirs, gear) = match car {
+            Car::Hyundai => (
+                Some(signal(&dbc, "ESP12", "ESP12_AliveCounter")?),
+                Some([
+                    signal(&dbc, "WHL_PUL11", "WHL_PUL_FL")?,
+                    signal(&dbc, "WHL_PUL11", "WHL_PUL_FR")?,
+                    signal(&dbc, "WHL_PUL11", "WHL_PUL_RL")?,
+                    signal(&dbc, "WHL_PUL11", "WHL_PUL_RR")?,
+                ]),
+                Some([
+                    signal(&dbc, "WHL_PUL11", "WHL_DIR_FL")?,
+                    signal(&dbc, "WHL_PUL11", "WHL_DIR_FR")?,
+                    signal(&dbc, "WHL_PUL11", "WHL_DIR_RL")?,
+                    signal(&dbc, "WHL_PUL11", "WHL_DIR_RR")?,
+                ]),
+                None,
+            ),
+            Car::Toyota => (None, None, None, Some(signal(&dbc, "GEAR_PACKET", "GEAR")?)),
+        };
+        let modulus = mapping.pulse_modulus.unwrap_or(1 << 8);
+        let (yaw_id, yaw_len, pul_id, spd_id, spd_len, gear_id) = match car {
+            Car::Hyundai => (0x220, 8, 0x387, 0x386, 8, 0),
+            Car::Toyota => (0x024, 8, 0, 0x0AA, 8, 0x3BC),
+        };
+        let own: Vec<u32> = match car {
+            Car::Hyundai => vec![yaw_id, pul_id, spd_id],
+            Car::Toyota => vec![yaw_id, spd_id, gear_id],
+        };
+        Ok(CarEncoding {
+            mapping,
+            speeds_mapping,
+            spd_alive,
+            alive,
+            pulses,
+            dirs,
+            gear,
+            modulus,
+            yaw_len,
+            pul_id,
+            spd_len,
+            gear_id,
+            own,
+        })
+    }
+
+    /// Yaw-rate sample `k` with its alive counter: the frame's id and length.
+    fn yaw_frame(&self, d: &Drive, k: i64, data: &mut [u8; 8]) -> Encoded {
+        let y = &d.yaw_rate[k as usize];
+        let id = self
+            .mapping
+            .encode_yaw_rate(y.yaw_rate_dps, data)
+            .ok_or(CanError::Unmapped("yaw rate"))?
+            .map_err(|source| CanError::Encode {
+                what: "yaw rate",
+                source,
+            })?;
+        if let Some(a) = &self.alive {
+            insert(a, (k as u64) % 16, data, "alive counter")?;
+        }
+        Ok((id, self.yaw_len))
+    }
+
+    /// Wheel-pulse sample `k`, counters and direction codes.
+    fn pulses_frame(&self, d: &Drive, k: i64, data: &mut [u8; 8]) -> Encoded {
+        let p = &d.wheel_pulses[k as usize];
+        let code = match p.direction {
+            Direction::Standstill => 0,
+            Direction::Forward => 1,
+            Direction::Reverse => 2,
+        };
+        if let (Some(pl), Some(dl)) = (&self.pulses, &self.dirs) {
+            for w in 0..4 {
+                insert(&pl[w], p.pulses[w] % self.modulus, data, "pulse counter")?;
+                insert(&dl[w], code, data, "wheel direction")?;
+            }
+        }
+        Ok((self.pul_id, 6))
+    }
+
+    /// Wheel-speed sample `k` with its alive counter.
+    fn speeds_frame(&self, d: &Drive, k: i64, data: &mut [u8; 8]) -> Encoded {
+        let v = &d.wheel_speeds[k as usize];
+        let id = self
+            .speeds_mapping
+            .encode_wheel_speeds(v.speeds_kmh.map(|x| x / 3.6), data)
+            .ok_or(CanError::Unmapped("wheel speeds"))?
+            .map_err(|source| CanError::Encode {
+                what: "wheel speeds",
+                source,
+            })?;
+        if let Some([lsb, msb]) = &self.spd_alive {
+            let c = (k as u64) % 16;
+            insert(lsb, c & 3, data, "alive counter")?;
+            insert(msb, c >> 2, data, "alive counter")?;
+        }
+        Ok((id, self.spd_len))
+    }
+
+    /// The gear frame: reverse while the wheel speeds last said so.
+    fn gear_frame(&self, reversing: bool, data: &mut [u8; 8]) -> Encoded {
+        if let Some(g) = &self.gear {
+            insert(g, if reversing { 16 } else { 0 }, data, "gear")?;
+        }
+        Ok((self.gear_id, 8))
+    }
+}
+
+/// The direction the wheel speeds last gave, followed through the drive in time order.
+struct GearTracker {
+    speed_i: usize,
+    reversing: bool,
+}
+
+impl GearTracker {
+    /// Whether the car is reversing at `t_ns` (never earlier than the last call).
+    fn reversing_at(&mut self, d: &Drive, t: i64) -> bool {
+        while self.speed_i < d.wheel_speeds.len() && d.wheel_speeds[self.speed_i].t.as_ns() <= t {
+            match d.wheel_speeds[self.speed_i].direction {
+                Direction::Reverse => self.reversing = true,
+                Direction::Forward => self.reversing = false,
+                Direction::Standstill => {}
+            }
+            self.speed_i += 1;
+        }
+        self.reversing
+    }
+}
+
+/// The first index of a periodic source at or after `from_ns`.
+fn first_k(from_ns: i64, period: i64, phase: i64) -> i64 {
+    (from_ns - phase + period - 1).div_euclid(period)
+}
+
+/// Every stream of the car's bus: its own messages, then the unrelated traffic, each
+/// periodic one with a phase (and a filler's payload) drawn per seed.
+fn streams(d: &Drive, own: &[u32], from_ns: i64) -> Vec<Stream> {
+    let car = d.options.car;
     let mut rng = SimRng::stream(d.options.seed, "can_bus");
     let mut streams = vec![
         Stream {
@@ -346,10 +468,10 @@ pub fn write_can_log(d: &Drive, w: impl Write) -> Result<CanStats, CanError> {
                 period_ns,
                 phase_ns,
             },
-            k0: first_k(period_ns, phase_ns),
+            k0: first_k(from_ns, period_ns, phase_ns),
         });
     }
-    for (id, period_ns, len) in filler_profile(car, &own) {
+    for (id, period_ns, len) in filler_profile(car, own) {
         let phase_ns = (rng.uniform() * period_ns as f64) as i64;
         let mut payload = [0u8; 8];
         for b in &mut payload {
@@ -363,32 +485,47 @@ pub fn write_can_log(d: &Drive, w: impl Write) -> Result<CanStats, CanError> {
                 payload,
                 len,
             },
-            k0: first_k(period_ns, phase_ns),
+            k0: first_k(from_ns, period_ns, phase_ns),
         });
     }
+    streams
+}
 
-    // The time of item k of stream s, if it is in the window.
-    let time_of = |s: &Stream, k: i64| -> Option<i64> {
-        let t = match &s.source {
-            Source::Yaw => d.yaw_rate.get(k as usize)?.t.as_ns(),
-            Source::Pulses => d.wheel_pulses.get(k as usize)?.t.as_ns(),
-            Source::Speeds => d.wheel_speeds.get(k as usize)?.t.as_ns(),
-            Source::Gear {
-                period_ns,
-                phase_ns,
-            }
-            | Source::Filler {
-                period_ns,
-                phase_ns,
-                ..
-            } => phase_ns + k * period_ns,
-        };
-        (t < to_ns).then_some(t)
+/// The time (ns) of item k of stream s, if it is before `to_ns`.
+fn time_of(d: &Drive, to_ns: i64, s: &Stream, k: i64) -> Option<i64> {
+    let t = match &s.source {
+        Source::Yaw => d.yaw_rate.get(k as usize)?.t.as_ns(),
+        Source::Pulses => d.wheel_pulses.get(k as usize)?.t.as_ns(),
+        Source::Speeds => d.wheel_speeds.get(k as usize)?.t.as_ns(),
+        Source::Gear {
+            period_ns,
+            phase_ns,
+        }
+        | Source::Filler {
+            period_ns,
+            phase_ns,
+            ..
+        } => phase_ns + k * period_ns,
     };
+    (t < to_ns).then_some(t)
+}
+
+/// Write the drive's `can.log` (candump -l, `# clock=drive`, interface can0).
+pub fn write_can_log(d: &Drive, w: impl Write) -> Result<CanStats, CanError> {
+    let enc = CarEncoding::load(d.options.car)?;
+
+    let (from_s, to_s) = d.window_s();
+    let from_ns = MonoTime::from_secs_f64(from_s).as_ns();
+    let to_ns = if to_s.is_finite() {
+        MonoTime::from_secs_f64(to_s).as_ns()
+    } else {
+        i64::MAX
+    };
+    let streams = streams(d, &enc.own, from_ns);
 
     let mut heap = BinaryHeap::new();
     for (i, s) in streams.iter().enumerate() {
-        if let Some(t) = time_of(s, s.k0) {
+        if let Some(t) = time_of(d, to_ns, s, s.k0) {
             heap.push(Reverse((t, i, s.k0)));
         }
     }
@@ -397,71 +534,18 @@ pub fn write_can_log(d: &Drive, w: impl Write) -> Result<CanStats, CanError> {
     let mut out = CandumpWriter::new(w);
     out.write_comment(&format!("clock={CLOCK}"))?;
     let mut frames = 0u64;
-    let mut speed_i = 0usize;
-    let mut reversing = false;
+    let mut gear = GearTracker {
+        speed_i: 0,
+        reversing: false,
+    };
     while let Some(Reverse((t, i, k))) = heap.pop() {
         let s = &streams[i];
         let mut data = [0u8; 8];
         let (id, len) = match &s.source {
-            Source::Yaw => {
-                let y = &d.yaw_rate[k as usize];
-                let id = mapping
-                    .encode_yaw_rate(y.yaw_rate_dps, &mut data)
-                    .ok_or(CanError::Unmapped("yaw rate"))?
-                    .map_err(|source| CanError::Encode {
-                        what: "yaw rate",
-                        source,
-                    })?;
-                if let Some(a) = &alive {
-                    insert(a, (k as u64) % 16, &mut data, "alive counter")?;
-                }
-                (id, yaw_len)
-            }
-            Source::Pulses => {
-                let p = &d.wheel_pulses[k as usize];
-                let code = match p.direction {
-                    Direction::Standstill => 0,
-                    Direction::Forward => 1,
-                    Direction::Reverse => 2,
-                };
-                if let (Some(pl), Some(dl)) = (&pulses, &dirs) {
-                    for w in 0..4 {
-                        insert(&pl[w], p.pulses[w] % modulus, &mut data, "pulse counter")?;
-                        insert(&dl[w], code, &mut data, "wheel direction")?;
-                    }
-                }
-                (pul_id, 6)
-            }
-            Source::Speeds => {
-                let v = &d.wheel_speeds[k as usize];
-                let id = speeds_mapping
-                    .encode_wheel_speeds(v.speeds_kmh.map(|x| x / 3.6), &mut data)
-                    .ok_or(CanError::Unmapped("wheel speeds"))?
-                    .map_err(|source| CanError::Encode {
-                        what: "wheel speeds",
-                        source,
-                    })?;
-                if let Some([lsb, msb]) = &spd_alive {
-                    let c = (k as u64) % 16;
-                    insert(lsb, c & 3, &mut data, "alive counter")?;
-                    insert(msb, c >> 2, &mut data, "alive counter")?;
-                }
-                (id, spd_len)
-            }
-            Source::Gear { .. } => {
-                while speed_i < d.wheel_speeds.len() && d.wheel_speeds[speed_i].t.as_ns() <= t {
-                    match d.wheel_speeds[speed_i].direction {
-                        Direction::Reverse => reversing = true,
-                        Direction::Forward => reversing = false,
-                        Direction::Standstill => {}
-                    }
-                    speed_i += 1;
-                }
-                if let Some(g) = &gear {
-                    insert(g, if reversing { 16 } else { 0 }, &mut data, "gear")?;
-                }
-                (gear_id, 8)
-            }
+            Source::Yaw => enc.yaw_frame(d, k, &mut data)?,
+            Source::Pulses => enc.pulses_frame(d, k, &mut data)?,
+            Source::Speeds => enc.speeds_frame(d, k, &mut data)?,
+            Source::Gear { .. } => enc.gear_frame(gear.reversing_at(d, t), &mut data)?,
             Source::Filler {
                 id, payload, len, ..
             } => {
@@ -476,7 +560,7 @@ pub fn write_can_log(d: &Drive, w: impl Write) -> Result<CanStats, CanError> {
             .ok_or(CanError::Frame { id, len })?;
         out.write_record(&rec)?;
         frames += 1;
-        if let Some(tn) = time_of(s, k + 1) {
+        if let Some(tn) = time_of(d, to_ns, s, k + 1) {
             heap.push(Reverse((tn, i, k + 1)));
         }
     }

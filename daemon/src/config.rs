@@ -182,6 +182,13 @@ impl Config {
     }
 }
 
+impl gpsdr_process::ConfigFile for Config {
+    type Error = ConfigError;
+    fn from_toml(text: &str, base: &Path) -> Result<Config, ConfigError> {
+        Config::from_toml(text, base)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,7 +2,7 @@
 //! `gpsdrd` wraps it in IO; the tests run it without any.
 
 use gpsdr_fusion::startup::BiasInit;
-use gpsdr_fusion::{AidingMode, MonoTime, NavConfig, Navigator, OdometerKind, Pose};
+use gpsdr_fusion::{AidingMode, MonoTime, NavConfig, Navigator, OdometerKind, Pose, Span};
 use gpsdr_ipc_types::header::source;
 use gpsdr_ipc_types::pose::pose_flags;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL, GPS_FIX};
@@ -27,10 +27,6 @@ pub fn nav_config(
     let mut cfg = NavConfig::can_yaw_rate(yaw_lsb_dps, odometer);
     cfg.mode = mode;
     cfg
-}
-
-fn span_ns(d: core::time::Duration) -> i64 {
-    i64::try_from(d.as_nanos()).unwrap_or(i64::MAX)
 }
 
 /// Feeds the core; keeps what the status reports.
@@ -87,7 +83,7 @@ impl Feeder {
 
     fn silent_flags(&mut self, t: MonoTime) -> u32 {
         let late = |last: Option<MonoTime>, d: core::time::Duration| {
-            last.is_none_or(|l| (t - l).as_ns() > span_ns(d))
+            last.is_none_or(|l| (t - l).as_ns() > Span::from_duration(d).as_ns())
         };
         let mut f = 0;
         if late(self.last_gps_fed, GPS_FIX.spec.deadline) {
@@ -234,5 +230,5 @@ impl Feeder {
 pub const UTC_STEP_NS: u64 = 1_000_000_000;
 
 fn gyro_age_gap(last: MonoTime, t: MonoTime) -> bool {
-    (t - last).as_ns() > span_ns(CAN_GYRO.spec.deadline)
+    (t - last).as_ns() > Span::from_duration(CAN_GYRO.spec.deadline).as_ns()
 }

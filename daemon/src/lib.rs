@@ -4,8 +4,10 @@
 //! ([`merge`]), turns each message into the core's input ([`convert`]), feeds
 //! `gpsdr_fusion::Navigator` ([`feeder`]) and publishes a pose for every gyro sample and
 //! a status about once a second. Calibration is kept between runs ([`calibration`]).
-//! Everything here but the binary, the calibration file and the recorder ([`record`],
-//! `gpsdrd --record`) is pure: no IO, no clock, so the tests drive it directly.
+//! Everything here but the calibration file, the recorder ([`record`], `gpsdrd --record`)
+//! and the bus ports is pure: no clock, so the tests drive it directly. [`service`] is
+//! the daemon between start and exit as a state machine (start, wake, tick, shutdown);
+//! the binary adds only the IO loop (WaitSet, signals, systemd's notify protocol).
 //!
 //! [`drive_messages`] turns a decoded drive folder into the bus messages the sensor
 //! processes would have published, for the in-process equivalence tests.
@@ -17,5 +19,6 @@ pub mod drive_messages;
 pub mod feeder;
 pub mod merge;
 pub mod record;
+pub mod service;
 
 pub use config::Config;

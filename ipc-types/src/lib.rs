@@ -35,11 +35,7 @@ pub mod gyro;
 pub mod header;
 pub mod layout;
 pub mod message;
-#[cfg(feature = "process")]
-pub mod notify;
 pub mod pose;
-#[cfg(feature = "process")]
-pub mod process;
 pub mod services;
 pub mod shm_guard;
 pub mod status;

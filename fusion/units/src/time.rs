@@ -72,6 +72,14 @@ impl Span {
         }
     }
 
+    /// A configured or measured [`core::time::Duration`]; one too long for i64
+    /// nanoseconds (292 years) saturates at the longest span.
+    pub fn from_duration(d: core::time::Duration) -> Self {
+        Span {
+            ns: i64::try_from(d.as_nanos()).unwrap_or(i64::MAX),
+        }
+    }
+
     pub const fn as_ns(self) -> i64 {
         self.ns
     }
@@ -233,6 +241,16 @@ mod tests {
             Latency::new(Span::from_ns(-1)),
             Err(NegativeLatency { latency_ns: -1 })
         );
+    }
+
+    #[test]
+    fn durations_become_spans_saturating() {
+        use core::time::Duration;
+        assert_eq!(
+            Span::from_duration(Duration::from_millis(250)),
+            Span::from_ms(250)
+        );
+        assert_eq!(Span::from_duration(Duration::MAX).as_ns(), i64::MAX);
     }
 
     #[test]

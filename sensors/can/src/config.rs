@@ -184,6 +184,13 @@ impl Config {
     }
 }
 
+impl gpsdr_process::ConfigFile for Config {
+    type Error = anyhow::Error;
+    fn from_toml(text: &str, base: &Path) -> anyhow::Result<Config> {
+        Config::from_toml(text, base)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

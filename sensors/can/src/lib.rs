@@ -35,10 +35,10 @@ use gpsdr_decode::candump::{CanRecord, Iface as LogIface};
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gyro::gyro_valid;
 use gpsdr_ipc_types::header::source;
-use gpsdr_ipc_types::notify::Notifier;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
 use gpsdr_ipc_types::wheel::{gear, wheel_valid};
 use gpsdr_ipc_types::{Bus, GyroSampleV1, HeaderV1, WheelSampleV1};
+use gpsdr_process::Notifier;
 use gpsdr_units::time::{MonoTime, Span};
 use socketcan::{CanFilter, CanSocket, Socket, SocketOptions};
 use tracing::{info, warn};
@@ -347,10 +347,6 @@ pub fn filters(ids: &[u32]) -> Vec<CanFilter> {
         .collect()
 }
 
-pub(crate) fn span(d: Duration) -> Span {
-    Span::from_ns(i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
-}
-
 /// What frames are read from: a SocketCAN socket, or a Unix datagram socket carrying
 /// the same bytes (`interface = "unix:PATH"`).
 enum Sock {
@@ -449,15 +445,15 @@ pub fn run(
     let ids = mapping.ids();
     let mut dec = Decoder::new(
         mapping,
-        span(cfg.latency),
+        Span::from_duration(cfg.latency),
         cfg.source_instance,
-        span(cfg.gear_hold),
+        Span::from_duration(cfg.gear_hold),
     );
     // One sequence over the process's services: the daemon's merger orders by it.
     let seq = SeqCounter::new();
     let mut wheel_pub = bus.publisher_with_seq(CAN_WHEEL, &seq)?;
     let mut gyro_pub = bus.publisher_with_seq(CAN_GYRO, &seq)?;
-    let max_age = span(cfg.max_stamp_age);
+    let max_age = Span::from_duration(cfg.max_stamp_age);
     let mut c = Counts::default();
     let mut outs = Vec::new();
     let start = Instant::now();
@@ -688,21 +684,6 @@ fn drain_frames(
         dec.frame(&f, t_rx, c, |m| outs.push(m));
     }
     Ok(())
-}
-
-/// Reads the config file (or the defaults, without one).
-pub fn load_config(path: Option<&Path>) -> anyhow::Result<Config> {
-    match path {
-        Some(p) => {
-            let text = gpsdr_decode::trusted_file::read_to_string(
-                p,
-                gpsdr_decode::trusted_file::MAX_CONFIG_BYTES,
-            )?;
-            let base = p.parent().unwrap_or(Path::new("."));
-            Config::from_toml(&text, base).with_context(|| format!("{}", p.display()))
-        }
-        None => Config::from_toml("", Path::new("/etc/gpsdr")),
-    }
 }
 
 #[cfg(test)]

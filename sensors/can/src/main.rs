@@ -9,7 +9,7 @@ use clap::Parser;
 use gpsdr_can::replay::ReplayOptions;
 use gpsdr_can::wake::StopRequest;
 use gpsdr_ipc_types::Bus;
-use gpsdr_ipc_types::process::{ProcessArgs, init_logging};
+use gpsdr_process::{ProcessArgs, init_logging, load_config};
 
 /// gpsdr's CAN reader: SocketCAN frames through the car mapping, published as samples.
 ///
@@ -53,7 +53,7 @@ struct Args {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let cfg = gpsdr_can::load_config(args.process.config.as_deref())?;
+    let cfg = load_config::<gpsdr_can::Config>(args.process.config.as_deref())?;
     if args.process.print_config {
         print!("{}", cfg.to_toml());
         return Ok(());

@@ -25,10 +25,11 @@ use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::bus::SeqCounter;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
 use gpsdr_pace::{PosePacer, SpeedClock, sleep_unless_stopped, wait_until};
+use gpsdr_units::time::Span;
 use tracing::{info, warn};
 
 use crate::rx::RxFrame;
-use crate::{Config, Counts, Decoder, Out, load_mapping, span};
+use crate::{Config, Counts, Decoder, Out, load_mapping};
 
 /// How a log is replayed.
 #[derive(Clone, Debug)]
@@ -66,9 +67,9 @@ pub fn replay(
     let mapping = load_mapping(&cfg.mapping)?;
     let mut dec = Decoder::new(
         mapping,
-        span(cfg.latency),
+        Span::from_duration(cfg.latency),
         cfg.source_instance,
-        span(cfg.gear_hold),
+        Span::from_duration(cfg.gear_hold),
     );
     let file = File::open(&opts.path)
         .with_context(|| format!("opening the replay log {}", opts.path.display()))?;

@@ -233,6 +233,14 @@ impl Config {
     }
 }
 
+impl gpsdr_process::ConfigFile for Config {
+    type Error = anyhow::Error;
+    /// No key holds a path: `base` is not used.
+    fn from_toml(text: &str, _base: &std::path::Path) -> anyhow::Result<Config> {
+        Config::from_toml(text)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

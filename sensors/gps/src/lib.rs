@@ -36,9 +36,9 @@ use gpsdr_ipc_types::bus::SeqCounter;
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::gps_fix::gps_fix_valid as v;
 use gpsdr_ipc_types::header::source;
-use gpsdr_ipc_types::notify::Notifier;
 use gpsdr_ipc_types::services::GPS_FIX;
 use gpsdr_ipc_types::{Bus, GpsFixV1, HeaderV1, TopicPublisher};
+use gpsdr_process::Notifier;
 use gpsdr_units::time::{MonoTime, Span};
 use tracing::{debug, info, warn};
 
@@ -216,10 +216,6 @@ enum Device {
     },
 }
 
-pub(crate) fn span(d: Duration) -> Span {
-    Span::from_ns(i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
-}
-
 /// The program: reads `cfg.device` until `stop` is set, publishing every fix; with
 /// `record`, also writes every line read to that file ([`record`]).
 pub fn run(
@@ -241,10 +237,10 @@ pub fn run(
         None => None,
     };
     let mut asm = EpochAssembler::new(EpochConfig {
-        silence_timeout: span(cfg.silence_timeout),
+        silence_timeout: Span::from_duration(cfg.silence_timeout),
         cycles_to_learn: cfg.cycles_to_learn,
     });
-    let latency = span(cfg.latency);
+    let latency = Span::from_duration(cfg.latency);
     let mut splitter = LineSplitter::default();
     let mut stats = Stats::default();
     let mut buf = [0u8; 1024];
@@ -490,20 +486,6 @@ impl Device {
             backoff: cfg.reopen_backoff_min,
             was_open: true,
         }
-    }
-}
-
-/// Reads the config file (or the defaults, without one).
-pub fn load_config(path: Option<&Path>) -> anyhow::Result<Config> {
-    match path {
-        Some(p) => {
-            let text = gpsdr_decode::trusted_file::read_to_string(
-                p,
-                gpsdr_decode::trusted_file::MAX_CONFIG_BYTES,
-            )?;
-            Config::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
-        }
-        None => Config::from_toml(""),
     }
 }
 

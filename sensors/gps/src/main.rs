@@ -9,7 +9,7 @@ use anyhow::Context;
 use clap::Parser;
 use gpsdr_gps::replay::ReplayOptions;
 use gpsdr_ipc_types::Bus;
-use gpsdr_ipc_types::process::{ProcessArgs, init_logging};
+use gpsdr_process::{ProcessArgs, init_logging, load_config};
 
 /// gpsdr's GPS reader: NMEA from a serial port, published as GPS fixes.
 ///
@@ -47,7 +47,7 @@ struct Args {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let cfg = gpsdr_gps::load_config(args.process.config.as_deref())?;
+    let cfg = load_config::<gpsdr_gps::Config>(args.process.config.as_deref())?;
     if args.process.print_config {
         print!("{}", cfg.to_toml());
         return Ok(());

@@ -32,7 +32,7 @@ use gpsdr_pace::{PosePacer, SpeedClock, sleep_unless_stopped, wait_until};
 use gpsdr_units::time::{Latency, Span};
 use tracing::{info, warn};
 
-use crate::{Config, fix_message, span};
+use crate::{Config, fix_message};
 
 /// At the end, leave once the daemon made no pose for this long (see [`PosePacer::drain`]).
 const END_IDLE: Duration = Duration::from_millis(300);
@@ -64,7 +64,7 @@ pub struct ReplayStats {
 /// The validity mapping a replay uses: the drive folders' default with this receiver's latency.
 pub fn validity_config(cfg: &Config) -> ValidityConfig {
     ValidityConfig {
-        latency: Latency::new(span(cfg.latency)).unwrap_or(Latency::NONE),
+        latency: Latency::new(Span::from_duration(cfg.latency)).unwrap_or(Latency::NONE),
         ..ValidityConfig::default()
     }
 }
@@ -79,7 +79,7 @@ pub fn replay(
     let file = File::open(&opts.path)
         .with_context(|| format!("opening the replay log {}", opts.path.display()))?;
     let epoch = EpochConfig {
-        silence_timeout: span(cfg.silence_timeout),
+        silence_timeout: Span::from_duration(cfg.silence_timeout),
         cycles_to_learn: cfg.cycles_to_learn,
     };
     let mut log = GpsLogFixes::new(

@@ -9,6 +9,18 @@
 //! A test hook, `GPSDR_TEST_STALL_MAIN_LOOP_AFTER_MS=N`, makes [`Notifier::main_loop_tick`]
 //! stop the main loop for an hour N ms after start: the tests show that the watchdog
 //! pings then stop. Nothing else reads it.
+//!
+//! ## Why by hand, not the `sd-notify` crate
+//!
+//! Tried with sd-notify 0.5.0 (a probe sending to a test-owned socket, 2026-12-21):
+//! - `$NOTIFY_SOCKET=@name` (an abstract socket, which sd_notify(3) accepts) fails with
+//!   `NotFound`: the crate `connect()`s the string as a filesystem path;
+//! - every state goes out with a trailing newline (`"WATCHDOG=1\n"`), so the datagrams
+//!   would change from what gpsdr has sent and its notify tests assert;
+//! - it reads the environment on every call and connects a new socket per message, so a
+//!   test cannot hand it a socket, and each ping costs socket + connect + send + close.
+//!
+//! What is left is about 40 lines: one `send_to` per message.
 
 use std::io;
 use std::os::unix::net::{SocketAddr, UnixDatagram};

@@ -1,10 +1,8 @@
-//! What every gpsdr process (gpsdr-gps, gpsdr-can, gpsdrd) shares: its standard
-//! flags and its logging. Behind the `process` feature, so that consumers of the bus
-//! contract alone do not build clap and tracing-subscriber.
+//! The flags every gpsdr process (gpsdr-gps, gpsdr-can, gpsdrd) takes.
 
 use std::path::PathBuf;
 
-use crate::BusConfig;
+use gpsdr_ipc_types::BusConfig;
 
 /// The flags every gpsdr process takes (flatten them into its own `Args`).
 #[derive(clap::Args, Debug)]
@@ -28,17 +26,4 @@ impl ProcessArgs {
     pub fn bus_config(&self) -> BusConfig {
         BusConfig::from_env_with(self.iox2_prefix.clone(), self.iox2_root.clone())
     }
-}
-
-/// Logs to standard error, plain text, at `RUST_LOG`'s level (a level name) or INFO.
-pub fn init_logging() {
-    let level = std::env::var("RUST_LOG")
-        .ok()
-        .and_then(|v| v.parse::<tracing::Level>().ok())
-        .unwrap_or(tracing::Level::INFO);
-    tracing_subscriber::fmt()
-        .with_max_level(level)
-        .with_writer(std::io::stderr)
-        .with_ansi(false)
-        .init();
 }

@@ -9,13 +9,12 @@
 //! the daemon between start and exit as a state machine (start, wake, tick, shutdown);
 //! the binary adds only the IO loop (WaitSet, signals, systemd's notify protocol).
 //!
-//! [`drive_messages`] turns a decoded drive folder into the bus messages the sensor
-//! processes would have published, for the in-process equivalence tests.
+//! The daemon depends on no sensor process: what they publish is made by
+//! `gpsdr-messages`, which its equivalence tests feed a drive through.
 
 pub mod calibration;
 pub mod config;
 pub mod convert;
-pub mod drive_messages;
 pub mod feeder;
 pub mod merge;
 pub mod record;

@@ -19,33 +19,30 @@
 //!   `gpsdr replay`), paced by `gpsdr-pace`.
 
 pub mod config;
+pub mod reader;
 pub mod record;
 pub mod replay;
 pub mod rx;
 pub mod wake;
 
-use std::os::fd::AsRawFd;
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use anyhow::Context;
 use gpsdr_decode::can_mapping::{CarMapping, MappingConfig};
 use gpsdr_decode::can_monitor::MonitorCounts;
 use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::clock::monotonic_now;
-use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
 use gpsdr_process::Notifier;
 use gpsdr_units::time::{MonoTime, Span};
-use socketcan::{CanFilter, CanSocket, Socket, SocketOptions};
-use tracing::{info, warn};
+use socketcan::CanFilter;
+use tracing::info;
 
 pub use config::Config;
-use gpsdr_ipc_types::bus::SeqCounter;
 /// The conversion gpsdr-can publishes with (in gpsdr-messages, shared with the daemon's tests).
 pub use gpsdr_messages::{CanFrame, Decoder, FrameCounts, Out};
-use record::CanRecorder;
-use rx::Rx;
-use wake::{StopRequest, Wake};
+pub use reader::{Publishers, Reader};
+use wake::StopRequest;
 
 /// Loads a mapping and the DBC it names (relative to the mapping file).
 pub fn load_mapping(path: &Path) -> anyhow::Result<CarMapping> {
@@ -211,80 +208,6 @@ pub fn filters(ids: &[u32]) -> Vec<CanFilter> {
         .collect()
 }
 
-/// What frames are read from: a SocketCAN socket, or a Unix datagram socket carrying
-/// the same bytes (`interface = "unix:PATH"`).
-enum Sock {
-    Can(CanSocket),
-    Unix(std::os::unix::net::UnixDatagram),
-}
-
-impl Sock {
-    fn as_raw_fd(&self) -> std::os::fd::RawFd {
-        match self {
-            Sock::Can(s) => s.as_raw_fd(),
-            Sock::Unix(s) => s.as_raw_fd(),
-        }
-    }
-}
-
-struct Open {
-    sock: Sock,
-    /// The last receive time published: frames come in the kernel's order, so their
-    /// receive times never go back (a remaining clock-read error is clamped away).
-    last_rx: Option<MonoTime>,
-    frames_since_open: u64,
-    last_drops: Option<u32>,
-    backoff: Duration,
-}
-
-enum Iface {
-    Open(Box<Open>),
-    Gone {
-        since: Instant,
-        next_try: Instant,
-        backoff: Duration,
-        was_open: bool,
-    },
-}
-
-fn open_iface(cfg: &Config, ids: &[u32]) -> std::io::Result<Sock> {
-    let sock = match cfg.interface.strip_prefix(config::UNIX_PREFIX) {
-        Some(path) => {
-            // A socket file left by an earlier run would make the bind fail.
-            if std::fs::symlink_metadata(path)
-                .is_ok_and(|m| std::os::unix::fs::FileTypeExt::is_socket(&m.file_type()))
-            {
-                std::fs::remove_file(path)?;
-            }
-            Sock::Unix(std::os::unix::net::UnixDatagram::bind(path)?)
-        }
-        None => {
-            let sock = CanSocket::open(&cfg.interface)?;
-            if let Err(e) = sock.set_filters(&filters(ids)) {
-                warn!(
-                    "kernel filters not set ({e}): every frame is read and unmapped ones are counted"
-                );
-            }
-            Sock::Can(sock)
-        }
-    };
-    let s = rx::setup(sock.as_raw_fd(), cfg.rcvbuf_bytes);
-    if !s.drop_counter && matches!(sock, Sock::Can(_)) {
-        warn!("SO_RXQ_OVFL not available: kernel drops are not counted");
-    }
-    if !s.timestamps {
-        warn!("SO_TIMESTAMPNS not available: frames get the read time");
-    }
-    info!(
-        interface = %cfg.interface,
-        rcvbuf_bytes = s.rcvbuf_bytes.unwrap_or(0),
-        ids = ?ids,
-        "listening on {}",
-        cfg.interface
-    );
-    Ok(sock)
-}
-
 /// The program: reads `cfg.interface` until `stop` is set; with `record`, also writes
 /// every frame read to that file ([`record`]).
 pub fn run(
@@ -293,170 +216,25 @@ pub fn run(
     stop: &StopRequest,
     record: Option<&Path>,
 ) -> anyhow::Result<Counts> {
-    let mut recorder = match record {
-        Some(p) => {
-            let r = CanRecorder::open(p, &cfg.interface)
-                .with_context(|| format!("opening the recording {}", p.display()))?;
-            info!(file = %p.display(), "recording candump -l lines (CLOCK_REALTIME stamps)");
-            Some(r)
-        }
-        None => None,
-    };
-    let mapping = load_mapping(&cfg.mapping)?;
-    for n in &mapping.notes {
-        info!("mapping: {n}");
-    }
-    let ids = mapping.ids();
-    let mut dec = Decoder::new(
-        mapping,
-        Span::from_duration(cfg.latency),
-        cfg.source_instance,
-        Span::from_duration(cfg.gear_hold),
-    );
-    // One sequence over the process's services: the daemon's merger orders by it.
-    let seq = SeqCounter::new();
-    let mut wheel_pub = bus.publisher_with_seq(CAN_WHEEL, &seq)?;
-    let mut gyro_pub = bus.publisher_with_seq(CAN_GYRO, &seq)?;
-    let max_age = Span::from_duration(cfg.max_stamp_age);
-    let mut c = Counts::default();
-    let mut outs = Vec::new();
-    let start = Instant::now();
-    let mut next_status = start + cfg.status_interval;
-    let mut iface = Iface::Gone {
-        since: start,
-        next_try: start,
-        backoff: cfg.reopen_backoff_min,
-        was_open: false,
-    };
+    let mut reader = Reader::new(cfg, record, Instant::now())?;
+    let mut out = Publishers::open(bus)?;
     info!(interface = %cfg.interface, mapping = %cfg.mapping.display(), "gpsdr-can started");
     // systemd (Type=notify): the wheel and gyro services exist now; pings from this loop.
     let mut notifier = Notifier::from_env().context("$NOTIFY_SOCKET")?;
     notifier.ready(&format!("reading {}", cfg.interface));
-
     while !stop.is_requested() {
         notifier.main_loop_tick();
         let now = Instant::now();
-        if !cfg.status_interval.is_zero() && now >= next_status {
-            next_status = now + cfg.status_interval;
-            let state = match &iface {
-                Iface::Open(_) => "open".to_owned(),
-                Iface::Gone { since, .. } => {
-                    format!("gone for {:.1} s", now.duration_since(*since).as_secs_f64())
-                }
-            };
-            info!(
-                "status: interface {state}; {} {}",
-                c.line(),
-                monitor_line(&dec.monitor_counts())
-            );
-        }
+        reader.on_tick(now);
         // The loop's own next deadline: the status line, the watchdog's next ping. Until
         // then it sleeps unless a frame or a stop request comes (wake.rs).
-        let mut deadline = (!cfg.status_interval.is_zero()).then_some(next_status);
+        let mut deadline = reader.next_status();
         if let Some(every) = notifier.ping_interval() {
             deadline = Some(deadline.map_or(now + every, |d| d.min(now + every)));
         }
-        let until = |d: Option<Instant>| d.map(|d| d.saturating_duration_since(now));
-        match &mut iface {
-            Iface::Gone {
-                since,
-                next_try,
-                backoff,
-                was_open,
-            } => {
-                if now < *next_try {
-                    let d = deadline.map_or(*next_try, |d| d.min(*next_try));
-                    wake::wait(None, stop, until(Some(d))).context("waiting for a stop request")?;
-                    continue;
-                }
-                match open_iface(cfg, &ids) {
-                    Ok(sock) => {
-                        c.opens += 1;
-                        if *was_open {
-                            info!(
-                                "interface {} reopened after {:.3} s",
-                                cfg.interface,
-                                now.duration_since(*since).as_secs_f64()
-                            );
-                        }
-                        iface = Iface::Open(Box::new(Open {
-                            sock,
-                            last_rx: None,
-                            frames_since_open: 0,
-                            last_drops: None,
-                            backoff: *backoff,
-                        }));
-                    }
-                    Err(e) => {
-                        c.open_failures += 1;
-                        if c.open_failures == 1 || backoff.as_millis() >= 1000 {
-                            warn!(
-                                "cannot open {}: {e}; retrying in {} ms",
-                                cfg.interface,
-                                backoff.as_millis()
-                            );
-                        }
-                        *next_try = now + *backoff;
-                        *backoff = (*backoff * 2).min(cfg.reopen_backoff_max);
-                    }
-                }
-            }
-            Iface::Open(o) => {
-                let fd = o.sock.as_raw_fd();
-                let failed = match wake::wait(Some(fd), stop, until(deadline)) {
-                    Ok(Wake::Timeout | Wake::Stop) => None,
-                    Ok(Wake::Readable) => {
-                        let r = drain(fd, o, &mut dec, &mut c, max_age, &mut outs, &mut recorder);
-                        for m in outs.drain(..) {
-                            let r = match m {
-                                Out::Wheel(w) => {
-                                    wheel_pub.publish(w).map(|_| &mut c.wheel_published)
-                                }
-                                Out::Gyro(g) => gyro_pub.publish(g).map(|_| &mut c.gyro_published),
-                            };
-                            match r {
-                                Ok(n) => *n += 1,
-                                Err(e) => {
-                                    c.publish_errors += 1;
-                                    if c.publish_errors == 1 {
-                                        warn!("publishing failed: {e}");
-                                    }
-                                }
-                            }
-                        }
-                        r.err()
-                    }
-                    Err(e) => Some(e),
-                };
-                if let Some(e) = failed {
-                    c.read_errors += 1;
-                    warn!(
-                        "reading {} failed: {e}; reopening with back-off",
-                        cfg.interface
-                    );
-                    let backoff = if o.frames_since_open > 0 {
-                        cfg.reopen_backoff_min
-                    } else {
-                        (o.backoff * 2).min(cfg.reopen_backoff_max)
-                    };
-                    let now = Instant::now();
-                    iface = Iface::Gone {
-                        since: now,
-                        next_try: now + backoff,
-                        backoff,
-                        was_open: true,
-                    };
-                }
-            }
-        }
+        reader.on_wake(now, stop, deadline, &mut out)?;
     }
-    if let Some(rec) = &mut recorder
-        && let Err(e) = rec.flush()
-    {
-        record_failed(&mut c, rec, &e);
-    }
-    info!("exit: {} {}", c.line(), monitor_line(&dec.monitor_counts()));
-    Ok(c)
+    Ok(reader.shutdown())
 }
 
 /// What the frame checks counted, as `key=value` pairs (after [`Counts::line`] in the
@@ -473,81 +251,6 @@ pub fn monitor_line(m: &MonitorCounts) -> String {
         m.checksums_checked,
         m.bad_checksums
     )
-}
-
-/// Most frames read per wake-up before publishing (bounds the batch, not the rate).
-const DRAIN_MAX: usize = 512;
-
-fn drain(
-    fd: std::os::fd::RawFd,
-    o: &mut Open,
-    dec: &mut Decoder,
-    c: &mut Counts,
-    max_age: Span,
-    outs: &mut Vec<Out>,
-    recorder: &mut Option<CanRecorder>,
-) -> std::io::Result<()> {
-    let r = drain_frames(fd, o, dec, c, max_age, outs, recorder);
-    if let Some(rec) = recorder
-        && let Err(e) = rec.flush_now_and_then()
-    {
-        record_failed(c, rec, &e);
-    }
-    r
-}
-
-fn record_failed(c: &mut Counts, rec: &CanRecorder, e: &std::io::Error) {
-    c.record_errors += 1;
-    if c.record_errors == 1 {
-        warn!("writing {} failed: {e}", rec.path().display());
-    }
-}
-
-fn drain_frames(
-    fd: std::os::fd::RawFd,
-    o: &mut Open,
-    dec: &mut Decoder,
-    c: &mut Counts,
-    max_age: Span,
-    outs: &mut Vec<Out>,
-    recorder: &mut Option<CanRecorder>,
-) -> std::io::Result<()> {
-    for _ in 0..DRAIN_MAX {
-        let f = match rx::recv(fd)? {
-            Rx::Empty => return Ok(()),
-            Rx::Other(_) => {
-                c.other_datagrams += 1;
-                continue;
-            }
-            Rx::Frame(f) => f,
-        };
-        let (now_rt, now_mono) = clock_pair();
-        let (t_rx, src) = receive_time(f.stamp_realtime_ns, now_rt, now_mono, max_age);
-        let t_rx = o.last_rx.map_or(t_rx, |last| t_rx.max(last));
-        o.last_rx = Some(t_rx);
-        match src {
-            StampSource::Kernel => c.stamps_kernel += 1,
-            StampSource::AcrossClockStep => c.stamps_across_step += 1,
-            StampSource::Missing => c.stamps_missing += 1,
-        }
-        c.frames += 1;
-        o.frames_since_open += 1;
-        if let Some(d) = f.drops {
-            let new = d.wrapping_sub(o.last_drops.unwrap_or(0));
-            if new > 0 {
-                c.kernel_drops += u64::from(new);
-                warn!("the kernel dropped {new} frame(s): the socket buffer was full");
-            }
-            o.last_drops = Some(d);
-        }
-        if let Some(rec) = recorder
-            && let Err(e) = rec.frame(&f)
-        {
-            record_failed(c, rec, &e);
-        }
-        decode_frame(dec, &f.as_frame(), t_rx, c, outs);
-    }
-    Ok(())
 }
 
 #[cfg(test)]

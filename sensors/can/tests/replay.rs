@@ -79,15 +79,7 @@ impl Env {
 impl Drop for Env {
     fn drop(&mut self) {
         std::fs::remove_dir_all(&self.dir).ok();
-        for e in std::fs::read_dir("/dev/shm")
-            .into_iter()
-            .flatten()
-            .flatten()
-        {
-            if e.file_name().to_string_lossy().starts_with(&self.prefix) {
-                std::fs::remove_file(e.path()).ok();
-            }
-        }
+        common::remove_shm(&self.prefix);
     }
 }
 

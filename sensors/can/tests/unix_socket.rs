@@ -14,40 +14,10 @@ use std::os::unix::net::UnixDatagram;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use common::{data, field};
+use common::{can_frame, data, field, yaw_frames};
 use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_ipc_types::services::CAN_GYRO;
 use gpsdr_ipc_types::{Bus, BusConfig, GyroSampleV1};
-
-/// The first `n` 0x024 (KINEMATICS, yaw rate) frames on the RAV4 log's can0: their data.
-fn yaw_frames(n: usize) -> Vec<[u8; 8]> {
-    std::fs::read_to_string(data("rav4/raw_can.candump.log"))
-        .unwrap()
-        .lines()
-        .filter_map(|l| {
-            let mut w = l.split_whitespace().skip(1);
-            (w.next()? == "can0").then_some(())?;
-            w.next()?.strip_prefix("024#").map(str::to_owned)
-        })
-        .take(n)
-        .map(|hex| {
-            let mut b = [0u8; 8];
-            for (i, out) in b.iter_mut().enumerate() {
-                *out = u8::from_str_radix(&hex[2 * i..2 * i + 2], 16).unwrap();
-            }
-            b
-        })
-        .collect()
-}
-
-/// A classic `struct can_frame`: id (little-endian u32), length, 3 bytes of padding, data.
-fn can_frame(id: u32, data: &[u8; 8]) -> [u8; 16] {
-    let mut f = [0u8; 16];
-    f[..4].copy_from_slice(&id.to_le_bytes());
-    f[4] = 8;
-    f[8..].copy_from_slice(data);
-    f
-}
 
 #[test]
 fn frames_on_a_unix_socket_are_decoded_with_kernel_receive_stamps() {
@@ -130,13 +100,5 @@ fn frames_on_a_unix_socket_are_decoded_with_kernel_receive_stamps() {
     assert_eq!(field(&exit, "read_errors"), 0, "{exit}");
 
     std::fs::remove_dir_all(&dir).ok();
-    for e in std::fs::read_dir("/dev/shm")
-        .into_iter()
-        .flatten()
-        .flatten()
-    {
-        if e.file_name().to_string_lossy().starts_with(&prefix) {
-            std::fs::remove_file(e.path()).ok();
-        }
-    }
+    common::remove_shm(&prefix);
 }

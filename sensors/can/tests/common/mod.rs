@@ -30,6 +30,49 @@ pub fn data(rel: &str) -> PathBuf {
         .join(rel)
 }
 
+/// The first `n` 0x024 (KINEMATICS, yaw rate) frames on the RAV4 log's can0: their data.
+pub fn yaw_frames(n: usize) -> Vec<[u8; 8]> {
+    std::fs::read_to_string(data("rav4/raw_can.candump.log"))
+        .unwrap()
+        .lines()
+        .filter_map(|l| {
+            let mut w = l.split_whitespace().skip(1);
+            (w.next()? == "can0").then_some(())?;
+            w.next()?.strip_prefix("024#").map(str::to_owned)
+        })
+        .take(n)
+        .map(|hex| {
+            let mut b = [0u8; 8];
+            for (i, out) in b.iter_mut().enumerate() {
+                *out = u8::from_str_radix(&hex[2 * i..2 * i + 2], 16).unwrap();
+            }
+            b
+        })
+        .collect()
+}
+
+/// A classic `struct can_frame`: id (little-endian u32), length, 3 bytes of padding, data.
+pub fn can_frame(id: u32, data: &[u8; 8]) -> [u8; 16] {
+    let mut f = [0u8; 16];
+    f[..4].copy_from_slice(&id.to_le_bytes());
+    f[4] = 8;
+    f[8..].copy_from_slice(data);
+    f
+}
+
+/// Removes the shared-memory files a test's bus (iceoryx2 `prefix`) left in /dev/shm.
+pub fn remove_shm(prefix: &str) {
+    for e in std::fs::read_dir("/dev/shm")
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
+        if e.file_name().to_string_lossy().starts_with(prefix) {
+            std::fs::remove_file(e.path()).ok();
+        }
+    }
+}
+
 /// The number after `key=` in a `key=value` log line.
 pub fn field(line: &str, key: &str) -> u64 {
     line.split_whitespace()

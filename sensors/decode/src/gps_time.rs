@@ -16,7 +16,8 @@
 //! The offset estimate cannot tell the clock offset from the receiver's output latency:
 //! both move `d` the same way. The latency is therefore configured per receiver
 //! ([`ValidityConfig::latency`], by default 0.2 s: the median latency of the u-blox M8
-//! on the comma2k19 RAV4 minute, ../shared/data/README.md), and
+//! on comma.ai's comma2k19 RAV4 minute, MIT licence: tests/data/rav4 and its
+//! LICENSE.comma2k19; each fix arrives 0.18 to 0.24 s after its UTC), and
 //!
 //! `t_valid = utc + estimate - latency`.
 //!
@@ -28,7 +29,7 @@ use std::collections::VecDeque;
 use chrono::NaiveDate;
 use gpsdr_units::time::{Latency, MonoTime, Span};
 
-use crate::gps_fix::GpsFix;
+use crate::gps_fix::ReceiverFix;
 
 const DAY_NS: i64 = 86_400_000_000_000;
 
@@ -170,7 +171,7 @@ impl ValidityClock {
 
     /// The fix's UTC in Unix ns; without a date, the last date seen (or, if none yet,
     /// a time-of-day frame that counts midnights), so GGA-only streams work too.
-    fn utc_ns(&mut self, fix: &GpsFix) -> Option<i64> {
+    fn utc_ns(&mut self, fix: &ReceiverFix) -> Option<i64> {
         if let Some(date) = fix.utc_date {
             self.last_date = Some(date);
             return fix.utc_unix_ns();
@@ -192,7 +193,7 @@ impl ValidityClock {
 
     /// Learns from one fix (if it is a satellite fix) and returns its time of validity
     /// on the receive clock (`None` without a UTC time or before the first sample).
-    pub fn stamp(&mut self, fix: &GpsFix) -> Option<MonoTime> {
+    pub fn stamp(&mut self, fix: &ReceiverFix) -> Option<MonoTime> {
         let Some(utc) = self.utc_ns(fix) else {
             self.counts.no_utc += 1;
             return None;

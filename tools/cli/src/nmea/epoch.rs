@@ -2,14 +2,18 @@
 //! an epoch. This is the policy of `gpsdr nmea-out`: how gpsdr's fusion modes read to
 //! navigation software that only knows GPS receivers.
 
+use gpsdr_decode::nmea_write::{Dialect, Gga, Gsa, GsaFixMode, ModeIndicator, Rmc, RmcStatus, Vtg};
 use gpsdr_ipc_types::gps_fix::{fix_quality, gps_fix_valid};
 use gpsdr_ipc_types::pose::{fusion_mode, pose_flags, pose_valid};
 use gpsdr_ipc_types::{GpsFixV1, PoseV1};
 
-use super::sentence::{Gga, Gsa, GsaFixMode, ModeIndicator, Rmc, RmcStatus, Vtg};
-
-/// The talker: GPS. Older software reads nothing else.
-const TALKER: &str = "GP";
+/// Talker GPS (older software reads nothing else); minutes of latitude and longitude
+/// with 5 decimals (1.9 cm of latitude); km/h with 2.
+const DIALECT: Dialect = Dialect {
+    talker: "GP",
+    minute_decimals: 5,
+    kmh_decimals: 2,
+};
 /// A fix older than this (pose time minus fix time) says nothing about the satellites now.
 const RECEIVER_INFO_MAX_AGE_NS: i64 = 2_000_000_000;
 /// Below this speed over ground the course is the car's heading, not the velocity's direction.
@@ -112,8 +116,64 @@ fn ground_track(pose: &PoseV1) -> (Option<f64>, Option<f64>) {
     (Some(speed), course)
 }
 
-/// The epoch's sentences for `pose`, in the order GGA, RMC, VTG, GSA (gpsd 3.22 needs
-/// GGA before RMC: it reads an RMC with no satellites counted yet as no fix).
+/// How a receiver would say a fix of this kind was made (GGA quality and satellites,
+/// the mode indicator, RMC status, GSA mode).
+struct Said {
+    quality: u8,
+    sats_used: Option<u8>,
+    mode: ModeIndicator,
+    status: RmcStatus,
+    gsa_mode: GsaFixMode,
+}
+
+fn said(
+    kind: FixKind,
+    receiver: Option<&ReceiverInfo>,
+    three_d: bool,
+    opts: &EpochOptions,
+) -> Said {
+    match kind {
+        FixKind::None => Said {
+            quality: 0,
+            sats_used: Some(0),
+            mode: ModeIndicator::NotValid,
+            status: RmcStatus::Warning,
+            gsa_mode: GsaFixMode::NoFix,
+        },
+        FixKind::Gps => {
+            let differential = receiver.is_some_and(|r| r.differential);
+            Said {
+                quality: if differential { 2 } else { 1 },
+                sats_used: receiver.and_then(|r| r.sats_used),
+                mode: if differential {
+                    ModeIndicator::Differential
+                } else {
+                    ModeIndicator::Autonomous
+                },
+                status: RmcStatus::Valid,
+                gsa_mode: if three_d {
+                    GsaFixMode::ThreeD
+                } else {
+                    GsaFixMode::TwoD
+                },
+            }
+        }
+        FixKind::DeadReckoning => Said {
+            quality: 6,
+            sats_used: Some(0),
+            mode: ModeIndicator::Estimated,
+            status: match opts.rmc_status_in_dr {
+                RmcStatusInDr::V => RmcStatus::Warning,
+                RmcStatusInDr::A => RmcStatus::Valid,
+            },
+            gsa_mode: GsaFixMode::TwoD,
+        },
+    }
+}
+
+/// The epoch's sentences for `pose`, each with its `\r\n`, in the order GGA, RMC, VTG, GSA
+/// (gpsd 3.22 needs GGA before RMC: it reads an RMC with no satellites counted yet as no
+/// fix).
 pub fn sentences(
     pose: &PoseV1,
     receiver: Option<&ReceiverInfo>,
@@ -134,44 +194,14 @@ pub fn sentences(
     let geoid_sep_m = receiver
         .and_then(|r| r.geoid_sep_m)
         .filter(|_| altitude.is_some());
-    let (quality, sats_used, mode, status, gsa_mode) = match kind {
-        FixKind::None => (
-            0,
-            Some(0),
-            ModeIndicator::NotValid,
-            RmcStatus::Warning,
-            GsaFixMode::NoFix,
-        ),
-        FixKind::Gps => {
-            let differential = receiver.is_some_and(|r| r.differential);
-            let three_d = altitude.is_some() && pose.flags & pose_flags::ALTITUDE_HELD == 0;
-            (
-                if differential { 2 } else { 1 },
-                receiver.and_then(|r| r.sats_used),
-                if differential {
-                    ModeIndicator::Differential
-                } else {
-                    ModeIndicator::Autonomous
-                },
-                RmcStatus::Valid,
-                if three_d {
-                    GsaFixMode::ThreeD
-                } else {
-                    GsaFixMode::TwoD
-                },
-            )
-        }
-        FixKind::DeadReckoning => (
-            6,
-            Some(0),
-            ModeIndicator::Estimated,
-            match opts.rmc_status_in_dr {
-                RmcStatusInDr::V => RmcStatus::Warning,
-                RmcStatusInDr::A => RmcStatus::Valid,
-            },
-            GsaFixMode::TwoD,
-        ),
-    };
+    let three_d = altitude.is_some() && pose.flags & pose_flags::ALTITUDE_HELD == 0;
+    let Said {
+        quality,
+        sats_used,
+        mode,
+        status,
+        gsa_mode,
+    } = said(kind, receiver, three_d, opts);
     // Dilutions of precision describe satellites in use: none during dead reckoning.
     let dops = receiver.filter(|_| kind == FixKind::Gps);
     let mut out = vec![
@@ -180,11 +210,12 @@ pub fn sentences(
             lat_lon_deg: position,
             quality,
             sats_used,
-            hdop: dops.and_then(|r| r.hdop),
+            hdop: dops.and_then(|r| r.hdop).map(f64::from),
             alt_msl_m: altitude,
             geoid_sep_m,
+            dgps_station: None,
         }
-        .sentence(TALKER),
+        .sentence(&DIALECT),
         Rmc {
             utc_ns,
             status,
@@ -193,26 +224,27 @@ pub fn sentences(
             course_deg: course,
             mode,
         }
-        .sentence(TALKER),
+        .sentence(&DIALECT),
         Vtg {
             course_deg: course,
             speed_over_ground_mps: speed,
             mode,
         }
-        .sentence(TALKER),
+        .sentence(&DIALECT),
     ];
     if opts.gsa {
         out.push(
             Gsa {
                 mode: gsa_mode,
-                pdop: dops.and_then(|r| r.pdop),
-                hdop: dops.and_then(|r| r.hdop),
-                vdop: dops.and_then(|r| r.vdop),
+                prns: Vec::new(),
+                pdop: dops.and_then(|r| r.pdop).map(f64::from),
+                hdop: dops.and_then(|r| r.hdop).map(f64::from),
+                vdop: dops.and_then(|r| r.vdop).map(f64::from),
             }
-            .sentence(TALKER),
+            .sentence(&DIALECT),
         );
     }
-    out
+    out.into_iter().map(|s| s + "\r\n").collect()
 }
 
 /// Picks the poses that start an epoch: the first pose in each period of the epoch clock

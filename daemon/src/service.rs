@@ -35,6 +35,10 @@ use crate::feeder::{Feeder, nav_config};
 use crate::merge::{Input, Merger};
 use crate::record::{Recorder, RecordingError, RecordingMeta};
 
+/// The log lines keep the target they had when this was the binary's (or the
+/// crate root's) code.
+const LOG_TARGET: &str = "gpsdrd";
+
 /// Why the service could not start or go on.
 #[derive(Debug, thiserror::Error)]
 pub enum ServiceError {
@@ -230,7 +234,7 @@ impl Service {
                         source,
                     }
                 })?;
-                info!(dir = %dir.display(), "recording the core's inputs");
+                info!(target: LOG_TARGET, dir = %dir.display(), "recording the core's inputs");
                 Some(r)
             }
             None => None,
@@ -283,7 +287,7 @@ impl Service {
             self.last_arrival = now;
         }
         for &s in gone {
-            info!(source = s, "a sensor publisher left");
+            info!(target: LOG_TARGET, source = s, "a sensor publisher left");
             self.merger.source_gone(s);
         }
         self.feed_released(outputs, false);
@@ -296,9 +300,9 @@ impl Service {
     pub fn on_tick(&mut self, outputs: &mut Outputs, now: Instant) {
         let quiet = now.saturating_duration_since(self.last_arrival);
         if self.merger.pending() > 0 && quiet >= self.cfg.stall {
-            warn!(sources = ?self.merger.describe(), "stalled");
+            warn!(target: LOG_TARGET, sources = ?self.merger.describe(), "stalled");
             for s in self.merger.break_stall(quiet >= self.cfg.stall * 5) {
-                warn!(
+                warn!(target: LOG_TARGET,
                     source = s.0,
                     instance = s.1,
                     "sensor silent: no longer waited for"
@@ -309,11 +313,11 @@ impl Service {
         if let Some(r) = self.recorder.as_mut()
             && let Err(e) = r.flush()
         {
-            warn!("recording stopped: {e}");
+            warn!(target: LOG_TARGET, "recording stopped: {e}");
             self.recorder = None;
         }
         if let Err(e) = outputs.status.publish(self.feeder.status()) {
-            warn!("publishing the status failed: {e}");
+            warn!(target: LOG_TARGET, "publishing the status failed: {e}");
         }
         if let Some(p) = &self.cfg.calibration_path
             && now.saturating_duration_since(self.last_save) >= self.cfg.save_interval
@@ -322,7 +326,7 @@ impl Service {
             if self.saved.is_none_or(|s| calibration::changed(&s, &c)) {
                 match save_calibration(p, &self.calibration_file(&c)) {
                     Ok(()) => self.saved = Some(c),
-                    Err(e) => warn!("{e}"),
+                    Err(e) => warn!(target: LOG_TARGET, "{e}"),
                 }
             }
             self.last_save = now;
@@ -341,14 +345,14 @@ impl Service {
         self.feed_released(outputs, true);
         if let Some(r) = self.recorder.as_mut() {
             match r.flush() {
-                Ok(()) => info!(inputs = r.inputs, "recording complete"),
-                Err(e) => warn!("{e}"),
+                Ok(()) => info!(target: LOG_TARGET, inputs = r.inputs, "recording complete"),
+                Err(e) => warn!(target: LOG_TARGET, "{e}"),
             }
         }
         if let Some(p) = &self.cfg.calibration_path {
             let c = self.feeder.navigator().calibration();
             save_calibration(p, &self.calibration_file(&c))?;
-            info!(path = %p.display(), "calibration saved");
+            info!(target: LOG_TARGET, path = %p.display(), "calibration saved");
         }
         self.log_summary(why);
         Ok(())
@@ -379,7 +383,7 @@ impl Service {
         if let Some(r) = self.recorder.as_mut()
             && let Err(e) = r.write(x)
         {
-            warn!("recording stopped: {e}");
+            warn!(target: LOG_TARGET, "recording stopped: {e}");
             self.recorder = None;
         }
         if let Some(p) = self.feeder.feed(x)
@@ -387,7 +391,7 @@ impl Service {
         {
             self.publish_errors += 1;
             if self.publish_errors == 1 {
-                warn!("publishing a pose failed: {e}");
+                warn!(target: LOG_TARGET, "publishing a pose failed: {e}");
             }
         }
     }
@@ -400,7 +404,7 @@ impl Service {
             .last_pose()
             .map(|p| (p.faults, p.gates))
             .unwrap_or_default();
-        info!(
+        info!(target: LOG_TARGET,
             poses = f.poses,
             gyro = f.gyro.received,
             wheel = f.wheel.received,
@@ -430,15 +434,15 @@ impl Service {
 fn warm_start(path: &Path, vehicle_id: &str, hash: &str) -> Option<Calibration> {
     match calibration::load(path, vehicle_id, hash) {
         Ok(f) => {
-            info!(path = %path.display(), "warm start from the stored calibration");
+            info!(target: LOG_TARGET, path = %path.display(), "warm start from the stored calibration");
             Some(f.calibration())
         }
         Err(e @ CalibrationLoadError::Missing(_)) => {
-            info!("cold start: {e}");
+            info!(target: LOG_TARGET, "cold start: {e}");
             None
         }
         Err(e) => {
-            warn!("cold start, the calibration is ignored: {e}");
+            warn!(target: LOG_TARGET, "cold start, the calibration is ignored: {e}");
             None
         }
     }

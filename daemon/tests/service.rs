@@ -147,16 +147,23 @@ fn the_calibration_is_saved_every_save_interval_when_changed_and_at_exit() {
     assert!(path.exists(), "the exit save");
 }
 
-#[test]
-fn a_stall_is_broken_after_stall_and_a_source_never_heard_after_five_times_that() {
-    let test = TestBus::new("stall");
-    let mut ports = Ports::open(&test);
+/// A service in exact order (stall 100 ms, no calibration file) that has received `n`
+/// gyro samples: held back for the GPS reader, never heard. Its ports, and its start.
+fn held_gyro(test: &TestBus, n: i64) -> (Ports, Service, Instant) {
+    let mut ports = Ports::open(test);
     let cfg = config("[merge]\nexact_order = true\nstall_ms = 100\n[calibration]\npath = \"\"\n");
     let t0 = Instant::now();
     let mut s = Service::new(cfg, None, t0).unwrap();
-    ports.publish_gyro(0, 10);
+    ports.publish_gyro(0, n);
     s.on_wake(&ports.inputs, &mut ports.outputs, &[], t0)
         .unwrap();
+    (ports, s, t0)
+}
+
+#[test]
+fn a_stall_is_broken_after_stall_and_a_source_never_heard_after_five_times_that() {
+    let test = TestBus::new("stall");
+    let (mut ports, mut s, t0) = held_gyro(&test, 10);
     // Exact order from the first message: the GPS reader, never heard, holds them back.
     assert_eq!((s.merger().pending(), s.feeder().poses), (10, 0));
     s.on_tick(&mut ports.outputs, t0 + Duration::from_millis(100));
@@ -174,13 +181,7 @@ fn a_stall_is_broken_after_stall_and_a_source_never_heard_after_five_times_that(
 #[test]
 fn at_exit_what_waits_is_fed_and_published() {
     let test = TestBus::new("exit");
-    let mut ports = Ports::open(&test);
-    let cfg = config("[merge]\nexact_order = true\n[calibration]\npath = \"\"\n");
-    let t0 = Instant::now();
-    let mut s = Service::new(cfg, None, t0).unwrap();
-    ports.publish_gyro(0, 5);
-    s.on_wake(&ports.inputs, &mut ports.outputs, &[], t0)
-        .unwrap();
+    let (mut ports, s, _) = held_gyro(&test, 5);
     assert_eq!(ports.poses_received(), 0, "held for the GPS reader");
     // Sent after the last wake: still received, fed and published at exit.
     ports.publish_gyro(5, 8);

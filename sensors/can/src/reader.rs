@@ -31,9 +31,14 @@ use crate::{
     load_mapping, monitor_line, receive_time,
 };
 
+/// The log lines keep the target they had when this was the binary's (or the
+/// crate root's) code.
+const LOG_TARGET: &str = "gpsdr_can";
+
 /// The process's publishers, numbered with one sequence over both services (the
 /// daemon's merger orders by it).
 pub struct Publishers {
+    seq: SeqCounter,
     wheel: TopicPublisher<WheelSampleV1>,
     gyro: TopicPublisher<GyroSampleV1>,
 }
@@ -44,11 +49,22 @@ impl Publishers {
         Ok(Publishers {
             wheel: bus.publisher_with_seq(CAN_WHEEL, &seq)?,
             gyro: bus.publisher_with_seq(CAN_GYRO, &seq)?,
+            seq,
         })
     }
 
+    /// The sequence number the next sample gets.
+    pub fn next_seq(&self) -> u64 {
+        self.seq.peek()
+    }
+
+    /// Whether both services have a subscriber (they keep no history).
+    pub fn subscribed(&self) -> bool {
+        self.wheel.subscriber_count() > 0 && self.gyro.subscriber_count() > 0
+    }
+
     /// Publishes `m`, counting it (or the failure, the first one logged) in `c`.
-    fn publish(&mut self, m: Out, c: &mut Counts) {
+    pub fn publish(&mut self, m: Out, c: &mut Counts) {
         let r = match m {
             Out::Wheel(w) => self.wheel.publish(w).map(|_| &mut c.wheel_published),
             Out::Gyro(g) => self.gyro.publish(g).map(|_| &mut c.gyro_published),
@@ -58,7 +74,7 @@ impl Publishers {
             Err(e) => {
                 c.publish_errors += 1;
                 if c.publish_errors == 1 {
-                    warn!("publishing failed: {e}");
+                    warn!(target: LOG_TARGET, "publishing failed: {e}");
                 }
             }
         }
@@ -115,7 +131,7 @@ fn open_iface(cfg: &Config, ids: &[u32]) -> std::io::Result<Sock> {
         None => {
             let sock = CanSocket::open(&cfg.interface)?;
             if let Err(e) = sock.set_filters(&filters(ids)) {
-                warn!(
+                warn!(target: LOG_TARGET,
                     "kernel filters not set ({e}): every frame is read and unmapped ones are counted"
                 );
             }
@@ -124,12 +140,12 @@ fn open_iface(cfg: &Config, ids: &[u32]) -> std::io::Result<Sock> {
     };
     let s = rx::setup(sock.as_raw_fd(), cfg.rcvbuf_bytes);
     if !s.drop_counter && matches!(sock, Sock::Can(_)) {
-        warn!("SO_RXQ_OVFL not available: kernel drops are not counted");
+        warn!(target: LOG_TARGET, "SO_RXQ_OVFL not available: kernel drops are not counted");
     }
     if !s.timestamps {
-        warn!("SO_TIMESTAMPNS not available: frames get the read time");
+        warn!(target: LOG_TARGET, "SO_TIMESTAMPNS not available: frames get the read time");
     }
-    info!(
+    info!(target: LOG_TARGET,
         interface = %cfg.interface,
         rcvbuf_bytes = s.rcvbuf_bytes.unwrap_or(0),
         ids = ?ids,
@@ -159,14 +175,14 @@ impl Reader {
             Some(p) => {
                 let r = CanRecorder::open(p, &cfg.interface)
                     .with_context(|| format!("opening the recording {}", p.display()))?;
-                info!(file = %p.display(), "recording candump -l lines (CLOCK_REALTIME stamps)");
+                info!(target: LOG_TARGET, file = %p.display(), "recording candump -l lines (CLOCK_REALTIME stamps)");
                 Some(r)
             }
             None => None,
         };
         let mapping = load_mapping(&cfg.mapping)?;
         for n in &mapping.notes {
-            info!("mapping: {n}");
+            info!(target: LOG_TARGET, "mapping: {n}");
         }
         let ids = mapping.ids();
         let dec = Decoder::new(
@@ -214,7 +230,7 @@ impl Reader {
                 format!("gone for {:.1} s", now.duration_since(*since).as_secs_f64())
             }
         };
-        info!(
+        info!(target: LOG_TARGET,
             "status: interface {state}; {} {}",
             self.c.line(),
             monitor_line(&self.dec.monitor_counts())
@@ -250,7 +266,7 @@ impl Reader {
         {
             record_failed(&mut self.c, rec, &e);
         }
-        info!(
+        info!(target: LOG_TARGET,
             "exit: {} {}",
             self.c.line(),
             monitor_line(&self.dec.monitor_counts())
@@ -274,7 +290,7 @@ impl Reader {
             Ok(sock) => {
                 self.c.opens += 1;
                 if *was_open {
-                    info!(
+                    info!(target: LOG_TARGET,
                         "interface {} reopened after {:.3} s",
                         cfg.interface,
                         now.duration_since(*since).as_secs_f64()
@@ -291,7 +307,7 @@ impl Reader {
             Err(e) => {
                 self.c.open_failures += 1;
                 if self.c.open_failures == 1 || backoff.as_millis() >= 1000 {
-                    warn!(
+                    warn!(target: LOG_TARGET,
                         "cannot open {}: {e}; retrying in {} ms",
                         cfg.interface,
                         backoff.as_millis()
@@ -315,6 +331,11 @@ impl Reader {
             Ok(Wake::Readable) => {
                 let (dec, c, outs) = (&mut self.dec, &mut self.c, &mut self.outs);
                 let r = drain(fd, o, dec, c, self.max_age, outs, &mut self.recorder);
+                if let Some(rec) = &mut self.recorder
+                    && let Err(e) = rec.flush_now_and_then()
+                {
+                    record_failed(c, rec, &e);
+                }
                 for m in outs.drain(..) {
                     out.publish(m, c);
                 }
@@ -327,7 +348,7 @@ impl Reader {
         };
         let cfg = &self.cfg;
         self.c.read_errors += 1;
-        warn!(
+        warn!(target: LOG_TARGET,
             "reading {} failed: {e}; reopening with back-off",
             cfg.interface
         );
@@ -349,32 +370,15 @@ impl Reader {
 /// Most frames read per wake-up before publishing (bounds the batch, not the rate).
 const DRAIN_MAX: usize = 512;
 
-fn drain(
-    fd: std::os::fd::RawFd,
-    o: &mut Open,
-    dec: &mut Decoder,
-    c: &mut Counts,
-    max_age: Span,
-    outs: &mut Vec<Out>,
-    recorder: &mut Option<CanRecorder>,
-) -> std::io::Result<()> {
-    let r = drain_frames(fd, o, dec, c, max_age, outs, recorder);
-    if let Some(rec) = recorder
-        && let Err(e) = rec.flush_now_and_then()
-    {
-        record_failed(c, rec, &e);
-    }
-    r
-}
-
 fn record_failed(c: &mut Counts, rec: &CanRecorder, e: &std::io::Error) {
     c.record_errors += 1;
     if c.record_errors == 1 {
-        warn!("writing {} failed: {e}", rec.path().display());
+        warn!(target: LOG_TARGET, "writing {} failed: {e}", rec.path().display());
     }
 }
 
-fn drain_frames(
+/// Reads what the socket holds (at most [`DRAIN_MAX`] frames), decoding each into `outs`.
+fn drain(
     fd: std::os::fd::RawFd,
     o: &mut Open,
     dec: &mut Decoder,
@@ -407,7 +411,7 @@ fn drain_frames(
             let new = d.wrapping_sub(o.last_drops.unwrap_or(0));
             if new > 0 {
                 c.kernel_drops += u64::from(new);
-                warn!("the kernel dropped {new} frame(s): the socket buffer was full");
+                warn!(target: LOG_TARGET, "the kernel dropped {new} frame(s): the socket buffer was full");
             }
             o.last_drops = Some(d);
         }

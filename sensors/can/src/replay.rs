@@ -22,13 +22,11 @@ use std::time::Duration;
 use anyhow::Context;
 use gpsdr_decode::candump::CandumpReader;
 use gpsdr_ipc_types::Bus;
-use gpsdr_ipc_types::bus::SeqCounter;
-use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL};
 use gpsdr_pace::{PosePacer, SpeedClock, sleep_unless_stopped, wait_until};
 use gpsdr_units::time::Span;
-use tracing::{info, warn};
+use tracing::info;
 
-use crate::{CanFrame, Config, Counts, Decoder, Out, load_mapping};
+use crate::{CanFrame, Config, Counts, Decoder, Out, Publishers, load_mapping};
 
 /// How a log is replayed.
 #[derive(Clone, Debug)]
@@ -73,9 +71,7 @@ pub fn replay(
     let file = File::open(&opts.path)
         .with_context(|| format!("opening the replay log {}", opts.path.display()))?;
     let mut log = CandumpReader::new(BufReader::with_capacity(1 << 16, file));
-    let seq = SeqCounter::new();
-    let mut wheel_pub = bus.publisher_with_seq(CAN_WHEEL, &seq)?;
-    let mut gyro_pub = bus.publisher_with_seq(CAN_GYRO, &seq)?;
+    let mut out = Publishers::open(bus)?;
     let mut pacer = PosePacer::new(bus, opts.pose_timeout, opts.speed)?;
     let mut clock = SpeedClock::new(opts.speed);
     let mut st = ReplayStats::default();
@@ -86,9 +82,7 @@ pub fn replay(
         "replaying; waiting for subscribers"
     );
     // The services keep no history: nothing published before a subscriber would reach it.
-    if !wait_until(&stop, || {
-        wheel_pub.subscriber_count() > 0 && gyro_pub.subscriber_count() > 0
-    }) {
+    if !wait_until(&stop, || out.subscribed()) {
         return Ok(st);
     }
     let c = &mut st.counts;
@@ -116,28 +110,16 @@ pub fn replay(
                 stopped = true;
                 break 'log;
             }
-            let s = seq.peek();
+            let s = out.next_seq();
             let w = opts.window;
             if s >= w && !pacer.until(&stop, |p| s <= p.gyro_seq + w)? {
                 stopped = true;
                 break 'log;
             }
-            let r = match m {
-                Out::Wheel(w) => wheel_pub.publish(w).map(|_| &mut c.wheel_published),
-                Out::Gyro(g) => {
-                    last_gyro_seq = Some(s);
-                    gyro_pub.publish(g).map(|_| &mut c.gyro_published)
-                }
-            };
-            match r {
-                Ok(n) => *n += 1,
-                Err(e) => {
-                    c.publish_errors += 1;
-                    if c.publish_errors == 1 {
-                        warn!("publishing failed: {e}");
-                    }
-                }
+            if matches!(m, Out::Gyro(_)) {
+                last_gyro_seq = Some(s);
             }
+            out.publish(m, c);
         }
     }
     if !stopped {
@@ -162,7 +144,7 @@ pub fn replay(
         m.lost_by_counter,
         m.lost_by_time,
         m.bad_checksums,
-        seq.peek(),
+        out.next_seq(),
     );
     Ok(st)
 }

@@ -25,6 +25,10 @@ use crate::config::{AUTO_BAUDS, Baud, Config};
 use crate::record::NmeaRecorder;
 use crate::{LineSplitter, fix_message};
 
+/// The log lines keep the target they had when this was the binary's (or the
+/// crate root's) code.
+const LOG_TARGET: &str = "gpsdr_gps";
+
 /// What happened since start, for the status lines.
 #[derive(Debug, Default)]
 pub struct Stats {
@@ -148,7 +152,7 @@ impl Reader {
             Some(p) => {
                 let r = NmeaRecorder::open(p)
                     .with_context(|| format!("opening the recording {}", p.display()))?;
-                info!(file = %p.display(), "recording timestamped NMEA on CLOCK_REALTIME");
+                info!(target: LOG_TARGET, file = %p.display(), "recording timestamped NMEA on CLOCK_REALTIME");
                 Some(r)
             }
             None => None,
@@ -199,7 +203,7 @@ impl Reader {
                 format!("gone for {:.1} s", now.duration_since(*since).as_secs_f64())
             }
         };
-        info!(
+        info!(target: LOG_TARGET,
             "status: device {state}; {}",
             counts_line(self.asm.counts(), &self.stats)
         );
@@ -228,7 +232,7 @@ impl Reader {
                 Ok(_) => self.stats.fixes_published += 1,
                 Err(e) => {
                     self.stats.publish_errors += 1;
-                    warn!("publishing a fix failed: {e}");
+                    warn!(target: LOG_TARGET, "publishing a fix failed: {e}");
                 }
             }
         }
@@ -241,7 +245,7 @@ impl Reader {
             && let Err(e) = r.flush()
         {
             self.stats.record_errors += 1;
-            warn!("writing {} failed: {e}", r.path().display());
+            warn!(target: LOG_TARGET, "writing {} failed: {e}", r.path().display());
         }
         self.asm.finish();
         while let Some(fix) = self.asm.next_fix() {
@@ -252,7 +256,7 @@ impl Reader {
                 self.stats.fixes_published += 1;
             }
         }
-        info!("exit: {}", counts_line(self.asm.counts(), &self.stats));
+        info!(target: LOG_TARGET, "exit: {}", counts_line(self.asm.counts(), &self.stats));
         self.stats
     }
 
@@ -283,20 +287,20 @@ impl Reader {
                     let gone = now.duration_since(*since);
                     self.stats.gone_total += gone;
                     self.stats.last_outage = Some(gone);
-                    info!(
+                    info!(target: LOG_TARGET,
                         device = %cfg.device.display(),
                         gone_s = format!("{:.3}", gone.as_secs_f64()),
                         "device back after {:.3} s; stream resumes",
                         gone.as_secs_f64()
                     );
                 } else {
-                    info!(device = %cfg.device.display(), "device opened");
+                    info!(target: LOG_TARGET, device = %cfg.device.display(), "device opened");
                 }
                 self.dev = match cfg.baud {
                     Baud::Fixed(_) => Device::Open(port),
                     Baud::Auto => {
                         let p = BaudProbe::new(self.stats.baud, cfg.baud_probe, now);
-                        info!(baud = p.rate(), "probing the baud rate");
+                        info!(target: LOG_TARGET, baud = p.rate(), "probing the baud rate");
                         Device::Probing(port, p)
                     }
                 };
@@ -304,7 +308,7 @@ impl Reader {
             Err(e) => {
                 self.stats.open_failures += 1;
                 if self.stats.open_failures == 1 || backoff.as_millis() >= 1000 {
-                    warn!(device = %cfg.device.display(), "cannot open: {e}; retrying in {} ms", backoff.as_millis());
+                    warn!(target: LOG_TARGET, device = %cfg.device.display(), "cannot open: {e}; retrying in {} ms", backoff.as_millis());
                 }
                 *next_try = now + *backoff;
                 *backoff = (*backoff * 2).min(cfg.reopen_backoff_max);
@@ -335,7 +339,7 @@ impl Reader {
                             if let Err(e) = r.line(line, t0) {
                                 stats.record_errors += 1;
                                 if stats.record_errors == 1 {
-                                    warn!("writing {} failed: {e}", r.path().display());
+                                    warn!(target: LOG_TARGET, "writing {} failed: {e}", r.path().display());
                                 }
                             }
                             asm.push_line(line, t0)
@@ -375,7 +379,7 @@ impl Reader {
             Ok(true) => {
                 let b = probe.rate();
                 self.stats.baud = Some(b);
-                info!(baud = b, "baud rate found: {b} (checksummed NMEA)");
+                info!(target: LOG_TARGET, baud = b, "baud rate found: {b} (checksummed NMEA)");
                 let Device::Probing(port, _) =
                     std::mem::replace(&mut self.dev, Device::gone_now(&self.cfg))
                 else {
@@ -388,13 +392,13 @@ impl Reader {
                     return;
                 };
                 if probe.wrapped() {
-                    warn!("no checksummed NMEA at any of {AUTO_BAUDS:?} baud yet; trying again");
+                    warn!(target: LOG_TARGET, "no checksummed NMEA at any of {AUTO_BAUDS:?} baud yet; trying again");
                 }
                 let switched = port
                     .set_baud_rate(b)
                     .and_then(|()| port.clear(serialport::ClearBuffer::Input));
                 match switched {
-                    Ok(()) => debug!(baud = b, "probing"),
+                    Ok(()) => debug!(target: LOG_TARGET, baud = b, "probing"),
                     Err(e) => {
                         self.stats.read_errors += 1;
                         self.lost(&format!("setting {b} baud: {e}"));
@@ -406,7 +410,7 @@ impl Reader {
 
     /// The device went away (`why`): reopened with back-off.
     fn lost(&mut self, why: &str) {
-        warn!(device = %self.cfg.device.display(), "device gone: {why}; reopening with back-off");
+        warn!(target: LOG_TARGET, device = %self.cfg.device.display(), "device gone: {why}; reopening with back-off");
         if self.splitter.reset() {
             self.stats.partial_lines_dropped += 1;
         }

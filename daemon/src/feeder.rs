@@ -2,7 +2,7 @@
 //! `gpsdrd` wraps it in IO; the tests run it without any.
 
 use gpsdr_fusion::startup::BiasInit;
-use gpsdr_fusion::{MonoTime, Navigator, Pose};
+use gpsdr_fusion::{MonoTime, Navigator, Pose, Span};
 use gpsdr_ipc_types::header::source;
 use gpsdr_ipc_types::pose::pose_flags;
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL, GPS_FIX};
@@ -14,10 +14,6 @@ use crate::merge::Input;
 
 /// The core's configuration for a car with a CAN yaw rate (the one `gpsdr replay` uses).
 pub use gpsdr_core_input::nav_config;
-
-fn span_ns(d: core::time::Duration) -> i64 {
-    i64::try_from(d.as_nanos()).unwrap_or(i64::MAX)
-}
 
 /// Feeds the core; keeps what the status reports.
 pub struct Feeder {
@@ -73,7 +69,7 @@ impl Feeder {
 
     fn silent_flags(&mut self, t: MonoTime) -> u32 {
         let late = |last: Option<MonoTime>, d: core::time::Duration| {
-            last.is_none_or(|l| (t - l).as_ns() > span_ns(d))
+            last.is_none_or(|l| (t - l).as_ns() > Span::from_duration(d).as_ns())
         };
         let mut f = 0;
         if late(self.last_gps_fed, GPS_FIX.spec.deadline) {
@@ -220,5 +216,5 @@ impl Feeder {
 pub const UTC_STEP_NS: u64 = 1_000_000_000;
 
 fn gyro_age_gap(last: MonoTime, t: MonoTime) -> bool {
-    (t - last).as_ns() > span_ns(CAN_GYRO.spec.deadline)
+    (t - last).as_ns() > Span::from_duration(CAN_GYRO.spec.deadline).as_ns()
 }

@@ -126,3 +126,33 @@ pub fn assert_one_sequence(gyro: &[GyroSampleV1], wheel: &[WheelSampleV1]) -> us
     );
     all.len()
 }
+
+/// The first `n` 0x024 (KINEMATICS, yaw rate) frames on the RAV4 log's can0: their data.
+pub fn yaw_frames(n: usize) -> Vec<[u8; 8]> {
+    std::fs::read_to_string(data("rav4/raw_can.candump.log"))
+        .unwrap()
+        .lines()
+        .filter_map(|l| {
+            let mut w = l.split_whitespace().skip(1);
+            (w.next()? == "can0").then_some(())?;
+            w.next()?.strip_prefix("024#").map(str::to_owned)
+        })
+        .take(n)
+        .map(|hex| {
+            let mut b = [0u8; 8];
+            for (i, out) in b.iter_mut().enumerate() {
+                *out = u8::from_str_radix(&hex[2 * i..2 * i + 2], 16).unwrap();
+            }
+            b
+        })
+        .collect()
+}
+
+/// A classic `struct can_frame`: id (little-endian u32), length, 3 bytes of padding, data.
+pub fn can_frame(id: u32, data: &[u8; 8]) -> [u8; 16] {
+    let mut f = [0u8; 16];
+    f[..4].copy_from_slice(&id.to_le_bytes());
+    f[4] = 8;
+    f[8..].copy_from_slice(data);
+    f
+}

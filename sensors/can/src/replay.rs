@@ -20,9 +20,11 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use anyhow::Context;
+use gpsdr_decode::can_monitor::MonitorCounts;
 use gpsdr_decode::candump::CandumpReader;
 use gpsdr_ipc_types::Bus;
-use gpsdr_pace::{PosePacer, SpeedClock, sleep_unless_stopped, wait_until};
+use gpsdr_ipc_types::PoseV1;
+use gpsdr_pace::{PosePacer, SpeedClock, wait_until};
 use gpsdr_units::time::Span;
 use tracing::info;
 
@@ -124,15 +126,16 @@ pub fn replay(
     }
     if !stopped {
         // Stay until the daemon has used the last gyro sample, then a little longer.
-        if let Some(last) = last_gyro_seq {
-            stopped = !pacer.drain(&stop, None, |p| p.gyro_seq >= last)?;
-        }
-        if !stopped {
-            sleep_unless_stopped(opts.linger, &stop);
-        }
+        let used = last_gyro_seq.map(|last| move |p: &PoseV1| p.gyro_seq >= last);
+        stopped = !pacer.finish(&stop, None, opts.linger, used)?;
     }
     st.rejected_lines = log.counts().rejected;
-    let m = dec.monitor_counts();
+    log_exit(&st, stopped, &dec.monitor_counts(), out.next_seq());
+    Ok(st)
+}
+
+/// The replay's exit line.
+fn log_exit(st: &ReplayStats, stopped: bool, m: &MonitorCounts, next_seq: u64) {
     info!(
         "replay exit{}: {} other_iface={} rejected_lines={} stale={} lost_by_counter={} \
          lost_by_time={} bad_checksums={} next_seq={}",
@@ -144,7 +147,6 @@ pub fn replay(
         m.lost_by_counter,
         m.lost_by_time,
         m.bad_checksums,
-        out.next_seq(),
+        next_seq,
     );
-    Ok(st)
 }

@@ -22,13 +22,13 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use anyhow::Context;
-use gpsdr_decode::gps_epoch::EpochConfig;
+use gpsdr_decode::gps_epoch::{EpochConfig, NmeaCounts};
 use gpsdr_decode::gps_log::GpsLogFixes;
 use gpsdr_decode::gps_time::ValidityConfig;
-use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::bus::SeqCounter;
 use gpsdr_ipc_types::services::GPS_FIX;
-use gpsdr_pace::{PosePacer, SpeedClock, sleep_unless_stopped, wait_until};
+use gpsdr_ipc_types::{Bus, PoseV1};
+use gpsdr_pace::{PosePacer, SpeedClock, wait_until};
 use gpsdr_units::time::{Latency, Span};
 use tracing::{info, warn};
 
@@ -138,15 +138,18 @@ pub fn replay(
     }
     if !stopped {
         // Stay until the daemon has used the last fix, then a little longer.
-        if let Some(&last) = keys.last() {
-            stopped = !pacer.drain(&stop, Some(END_IDLE), |p| p.header.t_receive_ns >= last)?;
-        }
-        if !stopped {
-            sleep_unless_stopped(opts.linger, &stop);
-        }
+        let used = keys
+            .last()
+            .map(|&last| move |p: &PoseV1| p.header.t_receive_ns >= last);
+        stopped = !pacer.finish(&stop, Some(END_IDLE), opts.linger, used)?;
     }
     stats.bad_prefixes = log.bad_prefixes();
-    let c = log.nmea_counts();
+    log_exit(&stats, stopped, log.nmea_counts(), seq.peek());
+    Ok(stats)
+}
+
+/// The replay's exit line.
+fn log_exit(stats: &ReplayStats, stopped: bool, c: &NmeaCounts, next_seq: u64) {
     info!(
         "replay exit{}: fixes={} fixes_without_time={} publish_errors={} lines={} used={} \
          rejected={} bad_prefixes={} next_seq={}",
@@ -158,7 +161,6 @@ pub fn replay(
         c.used,
         c.rejected.total(),
         stats.bad_prefixes,
-        seq.peek(),
+        next_seq,
     );
-    Ok(stats)
 }

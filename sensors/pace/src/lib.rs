@@ -236,6 +236,25 @@ impl PosePacer {
         }
         r
     }
+
+    /// A replay's end, the same for every sensor replay: when something was published
+    /// (`used` given), stay until the daemon used it ([`PosePacer::drain`]), then stay
+    /// `linger` longer; false if `stop` was set while draining.
+    pub fn finish(
+        &mut self,
+        stop: &AtomicBool,
+        idle: Option<Duration>,
+        linger: Duration,
+        used: Option<impl Fn(&PoseV1) -> bool>,
+    ) -> Result<bool, SubscribeReceiveError> {
+        if let Some(ok) = used
+            && !self.drain(stop, idle, ok)?
+        {
+            return Ok(false);
+        }
+        sleep_unless_stopped(linger, stop);
+        Ok(true)
+    }
 }
 
 /// `--speed X` of the sensor replays: 0 (as fast as the daemon takes them) to 1000.

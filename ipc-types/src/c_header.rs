@@ -142,10 +142,21 @@ fn doc_comment(out: &mut String, indent: &str, doc: &str) {
     }
 }
 
-/// The whole C header, as checked in at `ipc-types/include/gpsdr.h`.
+/// The whole C header, as checked in at `ipc-types/include/gpsdr.h`: the preamble, the
+/// service table, the constants, the structs with their layout checks.
 pub fn render() -> String {
     let structs = structs();
     let mut o = String::new();
+    preamble(&mut o);
+    services(&mut o);
+    constants(&mut o);
+    struct_defs(&mut o, &structs);
+    o.push_str("#endif /* GPSDR_H */\n");
+    o
+}
+
+/// The header's comment, include guard, includes and portability macros.
+fn preamble(o: &mut String) {
     o.push_str(
         "/* gpsdr.h: gpsdr's bus contract for C and C++.\n \
          * GENERATED from crate gpsdr-ipc-types; do not edit. Regenerate with\n \
@@ -156,7 +167,10 @@ pub fn render() -> String {
          #ifdef __cplusplus\n#define GPSDR_STATIC_ASSERT(c, m) static_assert(c, m)\n#define GPSDR_ALIGNOF(t) alignof(t)\n\
          #else\n#define GPSDR_STATIC_ASSERT(c, m) _Static_assert(c, m)\n#define GPSDR_ALIGNOF(t) _Alignof(t)\n#endif\n\n",
     );
+}
 
+/// One define per service name, with its settings in a comment.
+fn services(o: &mut String) {
     o.push_str("/* Services: name, rate, history, subscriber buffer, publishers, subscribers, deadline. */\n");
     for id in ServiceId::ALL {
         let s = id.spec();
@@ -179,7 +193,10 @@ pub fn render() -> String {
         );
     }
     o.push('\n');
+}
 
+/// The field values (bit masks and enumerations), one block per field.
+fn constants(o: &mut String) {
     for (prefix, field, values) in consts() {
         let _ = writeln!(o, "/* {field} */");
         for (name, v) in values {
@@ -187,9 +204,12 @@ pub fn render() -> String {
         }
         o.push('\n');
     }
+}
 
-    for s in &structs {
-        doc_comment(&mut o, "", s.doc);
+/// Each struct, its type name, and static asserts of its size, alignment and offsets.
+fn struct_defs(o: &mut String, structs: &[CStruct]) {
+    for s in structs {
+        doc_comment(o, "", s.doc);
         if let Some(tn) = s.type_name {
             let _ = writeln!(
                 o,
@@ -199,8 +219,8 @@ pub fn render() -> String {
         }
         let _ = writeln!(o, "typedef struct {} {{", s.c_name);
         for f in s.fields {
-            doc_comment(&mut o, "    ", f.doc);
-            let (ty, arr) = c_type(f.rust_type, &structs);
+            doc_comment(o, "    ", f.doc);
+            let (ty, arr) = c_type(f.rust_type, structs);
             let _ = writeln!(o, "    {ty} {}{arr};", f.name);
         }
         let _ = writeln!(o, "}} {};", s.c_name);
@@ -223,6 +243,4 @@ pub fn render() -> String {
         }
         o.push('\n');
     }
-    o.push_str("#endif /* GPSDR_H */\n");
-    o
 }

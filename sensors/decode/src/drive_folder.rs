@@ -23,17 +23,17 @@ use gpsdr_units::time::MonoTime;
 use thiserror::Error;
 
 use crate::can_mapping::{CanSample, CarMapping, FrameFit, MappingError};
-use crate::can_monitor::{CanMonitor, MonitorCounts, PulseCounts, PulseDelta, PulseTracker};
+use crate::can_monitor::{MonitorCounts, PulseCounts, PulseDelta};
 
-/// [`PulseTracker::max_pulses_per_s`] for drive folders.
+/// [`crate::can_monitor::PulseTracker::max_pulses_per_s`] for drive folders (and `gpsdr decode can`).
 pub const DEFAULT_MAX_PULSES_PER_S: f64 = 2000.0;
-use crate::candump::{CandumpCounts, CandumpReadError, CandumpReader};
+use crate::can_stream::CanStream;
+use crate::candump::{CandumpCounts, CandumpReadError};
 use crate::gps_epoch::{EpochConfig, NmeaCounts};
 use crate::gps_fix::ReceiverFix;
 use crate::gps_log::GpsLogFixes;
 use crate::gps_time::{ValidityClock, ValidityConfig, ValidityCounts};
 use crate::tnmea::TnmeaReadError;
-use crate::travel::TravelHold;
 use crate::truth::{TruthError, TruthRow, read_truth};
 
 /// File names in a drive folder.
@@ -319,19 +319,10 @@ pub struct DriveCounts {
 
 /// The merged, decoded inputs of a drive; see the module docs.
 pub struct DriveInputs<'m, C, G> {
-    mapping: &'m CarMapping,
-    cfg: DriveConfig,
-    can: CandumpReader<C>,
+    can: CanStream<'m, C>,
     gps: GpsLogFixes<G>,
-    monitor: CanMonitor,
     can_next: std::collections::VecDeque<DriveInput>,
     can_done: bool,
-    other_iface: u64,
-    scratch: Vec<CanSample>,
-    pulses: PulseTracker,
-    /// The direction that signs the pulse deltas (held as every path holds it).
-    travel: TravelHold,
-    dropped: u64,
 }
 
 impl<'m, C: BufRead, G: BufRead> DriveInputs<'m, C, G> {
@@ -343,21 +334,10 @@ impl<'m, C: BufRead, G: BufRead> DriveInputs<'m, C, G> {
         cfg: DriveConfig,
     ) -> Result<Self, DriveError> {
         let mut d = DriveInputs {
-            mapping,
             gps: GpsLogFixes::new(gps, cfg.epoch, cfg.validity),
-            monitor: CanMonitor::new(mapping),
-            cfg,
-            can: CandumpReader::new(can),
+            can: CanStream::new(mapping, can, cfg.can_iface),
             can_next: Default::default(),
             can_done: false,
-            other_iface: 0,
-            scratch: Vec::new(),
-            pulses: PulseTracker::new(
-                mapping.pulse_modulus.unwrap_or(256),
-                DEFAULT_MAX_PULSES_PER_S,
-            ),
-            travel: TravelHold::default(),
-            dropped: 0,
         };
         d.fill_can()?;
         d.gps.fill()?;
@@ -383,14 +363,14 @@ impl<'m, C: BufRead, G: BufRead> DriveInputs<'m, C, G> {
 
     pub fn counts(&self) -> DriveCounts {
         DriveCounts {
-            candump: self.can.counts(),
+            candump: self.can.candump_counts(),
             nmea: self.gps.nmea_counts().clone(),
             validity: self.gps.validity_clock().counts(),
-            can: self.monitor.counts(),
-            other_iface: self.other_iface,
+            can: self.can.monitor_counts(),
+            other_iface: self.can.other_iface(),
             bad_prefixes: self.gps.bad_prefixes(),
-            pulses: self.pulses.counts(),
-            dropped_frames: self.dropped,
+            pulses: self.can.pulse_counts(),
+            dropped_frames: self.can.dropped(),
         }
     }
 
@@ -401,40 +381,7 @@ impl<'m, C: BufRead, G: BufRead> DriveInputs<'m, C, G> {
 
     fn fill_can(&mut self) -> Result<(), DriveError> {
         while self.can_next.is_empty() && !self.can_done {
-            let Some(r) = self.can.read_record()? else {
-                self.can_done = true;
-                break;
-            };
-            if let Some(i) = &self.cfg.can_iface
-                && r.iface.as_str() != i
-            {
-                self.other_iface += 1;
-                continue;
-            }
-            let fit = self.mapping.decode(r.t, r.id, r.data(), &mut self.scratch);
-            if fit == FrameFit::NotMapped {
-                continue;
-            }
-            if !self.monitor.check(&r, fit) {
-                // Stale (repeated alive counter) or a bad checksum: counted, not used.
-                self.dropped += 1;
-                continue;
-            }
-            for sample in self.scratch.drain(..) {
-                match sample {
-                    CanSample::Direction { t, travel } => self.travel.set(t, travel),
-                    CanSample::WheelPulses { t, count } => {
-                        if self.monitor.lost_before_last() > 0 {
-                            self.pulses.note_gap();
-                        }
-                        if let Some(d) = self.pulses.update(t, count, self.travel.at(t)) {
-                            self.can_next.push_back(DriveInput::Pulses(d));
-                        }
-                    }
-                    _ => {}
-                }
-                self.can_next.push_back(DriveInput::Can { sample, fit });
-            }
+            self.can_done = !self.can.read_into(&mut self.can_next)?;
         }
         Ok(())
     }

@@ -18,6 +18,7 @@
 pub mod can_mapping;
 pub mod can_monitor;
 pub mod can_signal;
+pub mod can_stream;
 pub mod candump;
 pub mod drive_folder;
 pub mod gps_epoch;

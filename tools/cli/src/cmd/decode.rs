@@ -1,15 +1,15 @@
 //! `gpsdr decode`: a command-line view of gpsdr-decode, as gpsd's `gpsdecode` is for
 //! gpsd. One JSON object a line on stdout (fields in docs/FORMATS.md), a summary last.
 
+use std::collections::VecDeque;
 use std::io::{BufReader, BufWriter, IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
 use gpsdr_decode::can_mapping::{CanSample, Travel};
-use gpsdr_decode::can_monitor::{CanMonitor, PulseTracker};
-use gpsdr_decode::candump::CandumpReader;
-use gpsdr_decode::drive_folder::{DEFAULT_MAX_PULSES_PER_S, load_mapping};
+use gpsdr_decode::can_stream::CanStream;
+use gpsdr_decode::drive_folder::{DriveInput, load_mapping};
 use gpsdr_decode::gps_epoch::{EpochAssembler, EpochConfig};
 use gpsdr_decode::gps_fix::ReceiverFix;
 use gpsdr_decode::gps_time::{ValidityClock, ValidityConfig};
@@ -234,83 +234,75 @@ fn can(
     for n in &m.notes {
         eprintln!("note: {n}");
     }
-    let mut rd = CandumpReader::new(open(file)?);
-    let mut mon = CanMonitor::new(&m);
-    let mut pulses = PulseTracker::new(m.pulse_modulus.unwrap_or(256), DEFAULT_MAX_PULSES_PER_S);
-    let mut last_travel = Travel::Unknown;
-    let (mut samples, mut other_iface, mut dropped) = (0u64, 0u64, 0u64);
-    let mut buf = Vec::new();
+    let mut can = CanStream::new(&m, open(file)?, iface.map(str::to_owned));
+    let mut samples = 0u64;
+    let mut inputs = VecDeque::new();
     let mut progress = Progress::new();
-    while let Some(r) = rd
-        .read_record()
+    while can
+        .read_into(&mut inputs)
         .with_context(|| format!("reading {}", file.display()))?
     {
         progress.tick("frames");
-        if iface.is_some_and(|i| r.iface.as_str() != i) {
-            other_iface += 1;
-            continue;
-        }
-        let fit = m.decode(r.t, r.id, r.data(), &mut buf);
-        if buf.is_empty() {
-            continue;
-        }
-        if !mon.check(&r, fit) {
-            dropped += 1;
-            continue;
-        }
-        for s in &buf {
-            samples += 1;
-            let v = match *s {
-                CanSample::WheelSpeeds { t, speed_mps } => json!({
-                    "class": "wheel_speeds", "t_s": secs(t),
-                    "fl_mps": speed_mps[0], "fr_mps": speed_mps[1],
-                    "rl_mps": speed_mps[2], "rr_mps": speed_mps[3],
-                }),
-                CanSample::WheelPulses { t, count } => {
-                    if mon.lost_before_last() > 0 {
-                        pulses.note_gap();
-                    }
-                    if let Some(d) = pulses.update(t, count, last_travel) {
-                        writeln!(
-                            out,
-                            "{}",
-                            json!({"class": "pulse_delta", "t_s": secs(d.t), "dt_s": d.dt.as_secs_f64(), "delta": d.delta})
-                        )?;
-                    }
-                    json!({"class": "wheel_pulses", "t_s": secs(t), "count": count})
+        for input in inputs.drain(..) {
+            let v = match input {
+                DriveInput::Pulses(d) => {
+                    json!({"class": "pulse_delta", "t_s": secs(d.t), "dt_s": d.dt.as_secs_f64(), "delta": d.delta})
                 }
-                CanSample::YawRate {
-                    t,
-                    yaw_rate_ccw_dps,
-                } => {
-                    json!({"class": "yaw_rate", "t_s": secs(t), "yaw_rate_ccw_dps": yaw_rate_ccw_dps})
+                DriveInput::Can { sample, .. } => {
+                    samples += 1;
+                    sample_json(&sample)
                 }
-                CanSample::Direction { t, travel: tr } => {
-                    last_travel = tr;
-                    json!({"class": "direction", "t_s": secs(t), "travel": travel(tr)})
-                }
+                DriveInput::Gps(_) => continue,
             };
             writeln!(out, "{v}")?;
         }
     }
     progress.done();
-    let c = rd.counts();
-    let k = mon.counts();
-    let p = pulses.counts();
-    writeln!(
-        out,
-        "{}",
-        json!({
-            "class": "summary",
-            "records": c.records, "comments": c.comments, "rejected_lines": c.rejected,
-            "clock": rd.clock(), "other_iface": other_iface,
-            "mapped_frames": k.frames, "samples": samples, "zero_padded": k.zero_padded,
-            "stale": k.stale, "stuck": k.stuck, "dropped_frames": dropped,
-            "lost_by_counter": k.lost_by_counter, "lost_by_time": k.lost_by_time, "gaps": k.gaps,
-            "checksums_checked": k.checksums_checked, "bad_checksums": k.bad_checksums,
-            "pulse_wraps": p.wraps, "pulse_gaps": p.gaps, "pulse_resets": p.resets,
-            "notes": m.notes,
-        })
-    )?;
+    writeln!(out, "{}", can_summary(&can, samples, &m.notes))?;
     Ok(())
+}
+
+/// One decoded CAN sample as a JSON line.
+fn sample_json(s: &CanSample) -> Value {
+    match *s {
+        CanSample::WheelSpeeds { t, speed_mps } => json!({
+            "class": "wheel_speeds", "t_s": secs(t),
+            "fl_mps": speed_mps[0], "fr_mps": speed_mps[1],
+            "rl_mps": speed_mps[2], "rr_mps": speed_mps[3],
+        }),
+        CanSample::WheelPulses { t, count } => {
+            json!({"class": "wheel_pulses", "t_s": secs(t), "count": count})
+        }
+        CanSample::YawRate {
+            t,
+            yaw_rate_ccw_dps,
+        } => {
+            json!({"class": "yaw_rate", "t_s": secs(t), "yaw_rate_ccw_dps": yaw_rate_ccw_dps})
+        }
+        CanSample::Direction { t, travel: tr } => {
+            json!({"class": "direction", "t_s": secs(t), "travel": travel(tr)})
+        }
+    }
+}
+
+/// The closing summary line of `gpsdr decode can`.
+fn can_summary<R: std::io::BufRead>(
+    can: &CanStream<'_, R>,
+    samples: u64,
+    notes: &[String],
+) -> Value {
+    let c = can.candump_counts();
+    let k = can.monitor_counts();
+    let p = can.pulse_counts();
+    json!({
+        "class": "summary",
+        "records": c.records, "comments": c.comments, "rejected_lines": c.rejected,
+        "clock": can.clock(), "other_iface": can.other_iface(),
+        "mapped_frames": k.frames, "samples": samples, "zero_padded": k.zero_padded,
+        "stale": k.stale, "stuck": k.stuck, "dropped_frames": can.dropped(),
+        "lost_by_counter": k.lost_by_counter, "lost_by_time": k.lost_by_time, "gaps": k.gaps,
+        "checksums_checked": k.checksums_checked, "bad_checksums": k.bad_checksums,
+        "pulse_wraps": p.wraps, "pulse_gaps": p.gaps, "pulse_resets": p.resets,
+        "notes": notes,
+    })
 }

@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 use gpsdr_ipc_types::bus::Bus;
 use gpsdr_ipc_types::iceoryx2::prelude::*;
 use gpsdr_ipc_types::iceoryx2::waitset::WaitSetRunResult;
-use gpsdr_ipc_types::{BusConfig, services};
+use gpsdr_ipc_types::{BusConfig, GpsFixV1, PoseV1, TopicSubscriber, services};
 
 use crate::nmea::epoch::{self, Cadence, EpochOptions, ReceiverInfo, RmcStatusInDr};
 use crate::nmea::port::{NmeaPort, WriteOutcome};
@@ -101,7 +101,9 @@ struct Counts {
     bytes_from_reader: u64,
 }
 
-pub fn run(bus: &BusConfig, args: &NmeaOutArgs) -> anyhow::Result<()> {
+/// The port the arguments name, checked against the rate (a serial line's baud must
+/// carry the epochs).
+fn open_port(args: &NmeaOutArgs) -> anyhow::Result<NmeaPort> {
     if !(1.0..=10.0).contains(&args.rate) {
         bail!("--rate {} is outside 1 to 10 Hz", args.rate);
     }
@@ -113,11 +115,7 @@ pub fn run(bus: &BusConfig, args: &NmeaOutArgs) -> anyhow::Result<()> {
             args.baud
         );
     }
-    let opts = EpochOptions {
-        rmc_status_in_dr: args.rmc_status_in_dr,
-        gsa: args.gsa == OnOff::On,
-    };
-    let mut port = match (&args.device, &args.pty) {
+    let port = match (&args.device, &args.pty) {
         (Some(path), _) => NmeaPort::device(path, args.baud)?,
         (None, Some(link)) => NmeaPort::pty(link)?,
         (None, None) => unreachable!("clap requires --device or --pty"),
@@ -127,7 +125,64 @@ pub fn run(bus: &BusConfig, args: &NmeaOutArgs) -> anyhow::Result<()> {
         port.share_with_group(gid)
             .with_context(|| format!("--pty-group {g}"))?;
     }
+    Ok(port)
+}
 
+/// Poses (and the receiver's fixes) to NMEA epochs on the port, at the cadence asked.
+struct EpochWriter {
+    port: NmeaPort,
+    opts: EpochOptions,
+    cadence: Cadence,
+    receiver: Option<ReceiverInfo>,
+    counts: Counts,
+    verbose: bool,
+}
+
+impl EpochWriter {
+    /// The receiver's latest fix, for the satellites and quality the epochs report.
+    fn take_fixes(&mut self, fixes: &TopicSubscriber<GpsFixV1>) -> anyhow::Result<()> {
+        while let Some(fix) = fixes.receive()? {
+            if let Some(r) = ReceiverInfo::from_fix(&fix) {
+                self.receiver = Some(r);
+            }
+        }
+        Ok(())
+    }
+
+    /// Every queued pose; an epoch for those the cadence admits; then what the reader
+    /// sent back is drained.
+    fn write_poses(&mut self, poses: &TopicSubscriber<PoseV1>) -> anyhow::Result<()> {
+        while let Some(pose) = poses.receive()? {
+            self.counts.poses += 1;
+            if !self.cadence.admits(&pose) {
+                continue;
+            }
+            let text = epoch::sentences(&pose, self.receiver.as_ref(), &self.opts).concat();
+            match self
+                .port
+                .write_epoch(text.as_bytes())
+                .context("writing the sentences")?
+            {
+                WriteOutcome::Written => self.counts.epochs_written += 1,
+                WriteOutcome::Dropped => {
+                    self.counts.epochs_dropped += 1;
+                    if self.verbose {
+                        eprintln!("gpsdr nmea-out: epoch dropped: nobody reads");
+                    }
+                }
+            }
+        }
+        let n = self
+            .port
+            .drain_input()
+            .context("reading from the reader's side")?;
+        self.counts.bytes_from_reader += n as u64;
+        Ok(())
+    }
+}
+
+pub fn run(bus: &BusConfig, args: &NmeaOutArgs) -> anyhow::Result<()> {
+    let port = open_port(args)?;
     let bus = Bus::open("gpsdr-nmea-out", bus).context("opening the bus")?;
     let poses = bus.subscriber(services::FUSION_POSE)?;
     let fixes = bus.subscriber(services::GPS_FIX)?;
@@ -146,10 +201,17 @@ pub fn run(bus: &BusConfig, args: &NmeaOutArgs) -> anyhow::Result<()> {
         args.rate,
         poses.spec().name
     );
-
-    let mut cadence = Cadence::new(args.rate);
-    let mut receiver: Option<ReceiverInfo> = None;
-    let mut counts = Counts::default();
+    let mut w = EpochWriter {
+        port,
+        opts: EpochOptions {
+            rmc_status_in_dr: args.rmc_status_in_dr,
+            gsa: args.gsa == OnOff::On,
+        },
+        cadence: Cadence::new(args.rate),
+        receiver: None,
+        counts: Counts::default(),
+        verbose: args.verbose,
+    };
     let mut failure: Option<anyhow::Error> = None;
     let mut silent = false;
     let mut on_wake = |id: WaitSetAttachmentId<ipc::Service>| {
@@ -169,61 +231,23 @@ pub fn run(bus: &BusConfig, args: &NmeaOutArgs) -> anyhow::Result<()> {
             }
         }
         // Drain both on every wake-up: samples can be queued whatever woke us.
-        loop {
-            match fixes.receive() {
-                Ok(Some(fix)) => {
-                    if let Some(r) = ReceiverInfo::from_fix(&fix) {
-                        receiver = Some(r);
-                    }
-                }
-                Ok(None) => break,
-                Err(e) => {
-                    failure = Some(e.into());
-                    return CallbackProgression::Stop;
-                }
-            }
-        }
-        loop {
-            let pose = match poses.receive() {
-                Ok(Some(p)) => p,
-                Ok(None) => break,
-                Err(e) => {
-                    failure = Some(e.into());
-                    return CallbackProgression::Stop;
-                }
-            };
-            counts.poses += 1;
+        let poses_before = w.counts.poses;
+        let r = w.take_fixes(&fixes).and_then(|()| w.write_poses(&poses));
+        if w.counts.poses > poses_before {
             silent = false;
-            if !cadence.admits(&pose) {
-                continue;
-            }
-            let text = epoch::sentences(&pose, receiver.as_ref(), &opts).concat();
-            match port.write_epoch(text.as_bytes()) {
-                Ok(WriteOutcome::Written) => counts.epochs_written += 1,
-                Ok(WriteOutcome::Dropped) => {
-                    counts.epochs_dropped += 1;
-                    if args.verbose {
-                        eprintln!("gpsdr nmea-out: epoch dropped: nobody reads");
-                    }
-                }
-                Err(e) => {
-                    failure = Some(anyhow::Error::new(e).context("writing the sentences"));
-                    return CallbackProgression::Stop;
-                }
-            }
         }
-        match port.drain_input() {
-            Ok(n) => counts.bytes_from_reader += n as u64,
+        match r {
+            Ok(()) => CallbackProgression::Continue,
             Err(e) => {
-                failure = Some(anyhow::Error::new(e).context("reading from the reader's side"));
-                return CallbackProgression::Stop;
+                failure = Some(e);
+                CallbackProgression::Stop
             }
         }
-        CallbackProgression::Continue
     };
     let result = waitset
         .wait_and_process(&mut on_wake)
         .context("waiting on the WaitSet")?;
+    let c = &w.counts;
     eprintln!(
         "gpsdr nmea-out: exit ({}): poses {}, epochs written {}, dropped {}, bytes from the reader {}",
         match result {
@@ -232,10 +256,10 @@ pub fn run(bus: &BusConfig, args: &NmeaOutArgs) -> anyhow::Result<()> {
             WaitSetRunResult::StopRequest => "error",
             WaitSetRunResult::AllEventsHandled => "done",
         },
-        counts.poses,
-        counts.epochs_written,
-        counts.epochs_dropped,
-        counts.bytes_from_reader
+        c.poses,
+        c.epochs_written,
+        c.epochs_dropped,
+        c.bytes_from_reader
     );
     match failure {
         Some(e) => Err(e),

@@ -19,6 +19,7 @@
 
 use gpsdr_decode::can_mapping::CanSample;
 use gpsdr_decode::drive_folder::{DriveConfig, DriveError, DriveFolder, DriveInput};
+use gpsdr_decode::truth::TruthRow;
 use std::path::Path;
 
 /// A least-squares fit `y = scale x + mismatch v`.
@@ -160,17 +161,22 @@ fn rms_of(res: &[f64], keep: impl Iterator<Item = bool>) -> (f64, usize) {
     (rms, n)
 }
 
-/// Measure the agreement on the folder at `dir` with a nominal rear track `track_m`.
-pub fn measure(
-    dir: &Path,
-    track_m: f64,
-    window_s: f64,
-) -> Result<WheelYawAgreement, WheelCheckError> {
-    let folder = DriveFolder::open(dir)?;
-    let mut gyro = Vec::new();
-    let mut wheel = Vec::new();
-    let mut speed = Vec::new();
-    let mut diffs_mps = Vec::new();
+/// The drive's yaw-rate samples, the rear wheels' differential yaw rate and mean speed
+/// (`(t_s, value)`), and the rear speed differences, m/s.
+struct WheelSeries {
+    gyro: Vec<(f64, f64)>,
+    wheel: Vec<(f64, f64)>,
+    speed: Vec<(f64, f64)>,
+    diffs_mps: Vec<f64>,
+}
+
+fn wheel_series(folder: &DriveFolder, track_m: f64) -> Result<WheelSeries, WheelCheckError> {
+    let mut s = WheelSeries {
+        gyro: Vec::new(),
+        wheel: Vec::new(),
+        speed: Vec::new(),
+        diffs_mps: Vec::new(),
+    };
     for input in folder.inputs(DriveConfig::default())? {
         let DriveInput::Can { sample, .. } = input? else {
             continue;
@@ -179,31 +185,27 @@ pub fn measure(
             CanSample::YawRate {
                 t,
                 yaw_rate_ccw_dps,
-            } => gyro.push((t.as_secs_f64(), yaw_rate_ccw_dps)),
+            } => s.gyro.push((t.as_secs_f64(), yaw_rate_ccw_dps)),
             CanSample::WheelSpeeds {
                 t,
                 speed_mps: [_, _, Some(rl), Some(rr)],
             } => {
                 let t = t.as_secs_f64();
-                diffs_mps.push(rr - rl);
-                wheel.push((t, ((rr - rl) / track_m).to_degrees()));
-                speed.push((t, 0.5 * (rl + rr)));
+                s.diffs_mps.push(rr - rl);
+                s.wheel.push((t, ((rr - rl) / track_m).to_degrees()));
+                s.speed.push((t, 0.5 * (rl + rr)));
             }
             _ => {}
         }
     }
-    let truth = folder
-        .truth()?
-        .ok_or(WheelCheckError::Missing("truth.csv"))?;
-    if gyro.len() < 2 || wheel.len() < 2 {
-        return Err(WheelCheckError::Missing(
-            "yaw-rate and rear wheel-speed samples",
-        ));
-    }
-    // The truth's counter-clockwise heading, unwrapped.
+    Ok(s)
+}
+
+/// The truth's counter-clockwise heading, unwrapped: `(t_s, yaw_deg)`.
+fn unwrapped_truth_yaw(truth: &[TruthRow]) -> Vec<(f64, f64)> {
     let mut heading = Vec::new();
     let mut prev: Option<(f64, f64)> = None;
-    for r in &truth {
+    for r in truth {
         let Some(h) = r.heading_deg else { continue };
         let yaw = match prev {
             Some((raw, un)) => un - ((h - raw + 540.0).rem_euclid(360.0) - 180.0),
@@ -212,6 +214,53 @@ pub fn measure(
         prev = Some((h, yaw));
         heading.push((r.t_s, yaw));
     }
+    heading
+}
+
+/// The smallest step between distinct rear speed differences (the wheel speeds'
+/// quantum), m/s.
+fn quantum_of(diffs_mps: &[f64]) -> f64 {
+    let mut steps: Vec<f64> = diffs_mps.to_vec();
+    steps.sort_by(f64::total_cmp);
+    steps.dedup_by(|x, y| (*x - *y).abs() < 1e-9);
+    steps
+        .windows(2)
+        .map(|s| s[1] - s[0])
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Consecutive differences / sqrt 2: the frames' own noise, not the car's turning.
+fn frame_sd_of(wheel: &[(f64, f64)]) -> f64 {
+    (wheel
+        .windows(2)
+        .map(|p| (p[1].1 - p[0].1).powi(2))
+        .sum::<f64>()
+        / (2.0 * (wheel.len() - 1) as f64))
+        .sqrt()
+}
+
+/// Measure the agreement on the folder at `dir` with a nominal rear track `track_m`.
+pub fn measure(
+    dir: &Path,
+    track_m: f64,
+    window_s: f64,
+) -> Result<WheelYawAgreement, WheelCheckError> {
+    let folder = DriveFolder::open(dir)?;
+    let WheelSeries {
+        gyro,
+        wheel,
+        speed,
+        diffs_mps,
+    } = wheel_series(&folder, track_m)?;
+    let truth = folder
+        .truth()?
+        .ok_or(WheelCheckError::Missing("truth.csv"))?;
+    if gyro.len() < 2 || wheel.len() < 2 {
+        return Err(WheelCheckError::Missing(
+            "yaw-rate and rear wheel-speed samples",
+        ));
+    }
+    let heading = unwrapped_truth_yaw(&truth);
     if heading.len() < 2 {
         return Err(WheelCheckError::Missing("truth headings"));
     }
@@ -248,32 +297,16 @@ pub fn measure(
     let too_few = || WheelCheckError::Missing("at least three windows that differ");
     let (vs_gyro, res) = fit(&g, &v, &w).ok_or_else(too_few)?;
     let (vs_truth, _) = fit(&tr, &v, &w).ok_or_else(too_few)?;
-    let turning = rms_of(&res, tr.iter().map(|r| r.abs() >= 0.3));
-    let straight = rms_of(&res, tr.iter().map(|r| r.abs() < 0.3));
-    let mut steps: Vec<f64> = diffs_mps.clone();
-    steps.sort_by(f64::total_cmp);
-    steps.dedup_by(|x, y| (*x - *y).abs() < 1e-9);
-    let quantum_mps = steps
-        .windows(2)
-        .map(|s| s[1] - s[0])
-        .fold(f64::INFINITY, f64::min);
-    // Consecutive differences / sqrt 2: the frames' own noise, not the car's turning.
-    let frame_sd_dps = (wheel
-        .windows(2)
-        .map(|p| (p[1].1 - p[0].1).powi(2))
-        .sum::<f64>()
-        / (2.0 * (wheel.len() - 1) as f64))
-        .sqrt();
     Ok(WheelYawAgreement {
         window_s,
         vs_gyro,
         vs_truth,
-        turning,
-        straight,
+        turning: rms_of(&res, tr.iter().map(|r| r.abs() >= 0.3)),
+        straight: rms_of(&res, tr.iter().map(|r| r.abs() < 0.3)),
         gyro_bias_dps,
         radius_mismatch_rel: vs_truth.mismatch_dps_per_mps.to_radians() * track_m,
-        quantum_dps: (quantum_mps / track_m).to_degrees(),
-        frame_sd_dps,
+        quantum_dps: (quantum_of(&diffs_mps) / track_m).to_degrees(),
+        frame_sd_dps: frame_sd_of(&wheel),
         mean_speed_mps: v.iter().sum::<f64>() / n,
     })
 }

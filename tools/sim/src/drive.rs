@@ -120,6 +120,88 @@ fn keep<T>(v: Vec<T>, from: f64, to: f64, t: impl Fn(&T) -> MonoTime) -> Vec<T> 
         .collect()
 }
 
+/// The car's CAN yaw rate: the table's errors, quantised on the car's grid; and the
+/// error model (its draw is the drive's).
+fn can_yaw_rate(
+    truth: &Trajectory,
+    table: &SensorTable,
+    car: Car,
+    tilt: f64,
+    seed: u64,
+) -> (Vec<YawRateSample>, RateErrors) {
+    let (yaw_params, yaw_rate_hz) = match car {
+        Car::Hyundai => (&table.can_yaw_hyundai, table.can_yaw_hyundai.rate_hz),
+        Car::Toyota => (&table.can_yaw_toyota, table.can_yaw_toyota.rate_hz),
+    };
+    let (quantum, offset, bits) = yaw_grid(car, table);
+    let mut yaw_err = RateErrors::new(&yaw_params.errors, tilt, seed, "can_yaw");
+    let yaw_rate = sample_times(truth, yaw_rate_hz)
+        .map(|t_s| {
+            let w = truth.at(t_s).yaw_rate_dps;
+            let m = yaw_err.measure(1.0 / yaw_rate_hz, w);
+            let (q, raw) = quantise(m, quantum, offset, bits);
+            YawRateSample {
+                t: MonoTime::from_secs_f64(t_s),
+                yaw_rate_dps: q,
+                raw,
+                true_bias_dps: yaw_err.bias_dps(),
+                true_scale: yaw_err.scale(w),
+            }
+        })
+        .collect();
+    (yaw_rate, yaw_err)
+}
+
+/// The paper's analog gyro, and its error model.
+fn analog_gyro(
+    truth: &Trajectory,
+    table: &SensorTable,
+    tilt: f64,
+    seed: u64,
+) -> (Vec<GyroVoltageSample>, RateErrors) {
+    let gv = &table.gyro_voltage;
+    let mut gv_err = RateErrors::new(&gv.errors, tilt, seed, "gyro_voltage");
+    let samples = sample_times(truth, gv.sample_rate_hz)
+        .map(|t_s| {
+            let w = truth.at(t_s).yaw_rate_dps;
+            gyro_voltage(
+                gv,
+                &mut gv_err,
+                MonoTime::from_secs_f64(t_s),
+                1.0 / gv.sample_rate_hz,
+                w,
+            )
+        })
+        .collect();
+    (samples, gv_err)
+}
+
+/// The car's wheel pulses (Hyundai only) and wheel speeds, and the odometer model.
+fn car_wheels(
+    truth: &Trajectory,
+    table: &SensorTable,
+    car: Car,
+    seed: u64,
+) -> (Vec<WheelPulseSample>, Vec<WheelSpeedSample>, Wheels) {
+    let o = &table.odometer;
+    let fixed_scale = match car {
+        Car::Hyundai => None,
+        Car::Toyota => Some(o.toyota_scale_error),
+    };
+    let wheels = Wheels::new(truth, &table.truth, o, fixed_scale, seed);
+    let (pulses, speeds) = match car {
+        Car::Hyundai => (
+            wheels.pulses(truth, o.pulse_rate_hz),
+            wheels.speeds(truth, o.hyundai_speed_rate_hz, o.hyundai_speed_quantum_kmh),
+        ),
+        Car::Toyota => (
+            Vec::new(),
+            wheels.speeds(truth, o.toyota_speed_rate_hz, o.toyota_speed_quantum_kmh),
+        ),
+    };
+    (pulses, speeds, wheels)
+}
+
 /// Drive `scenario` with the table's sensors.
 pub fn simulate(
     scenario: &Scenario,
@@ -139,66 +221,11 @@ pub fn simulate(
     } else {
         table.gyro_voltage.mount_tilt_deg
     };
-
-    // CAN yaw rate.
-    let (yaw_params, yaw_rate_hz) = match opt.car {
-        Car::Hyundai => (&table.can_yaw_hyundai, table.can_yaw_hyundai.rate_hz),
-        Car::Toyota => (&table.can_yaw_toyota, table.can_yaw_toyota.rate_hz),
-    };
-    let (quantum, offset, bits) = yaw_grid(opt.car, table);
-    let mut yaw_err = RateErrors::new(&yaw_params.errors, tilt, seed, "can_yaw");
-    let yaw_rate: Vec<YawRateSample> = sample_times(&truth, yaw_rate_hz)
-        .map(|t_s| {
-            let w = truth.at(t_s).yaw_rate_dps;
-            let m = yaw_err.measure(1.0 / yaw_rate_hz, w);
-            let (q, raw) = quantise(m, quantum, offset, bits);
-            YawRateSample {
-                t: MonoTime::from_secs_f64(t_s),
-                yaw_rate_dps: q,
-                raw,
-                true_bias_dps: yaw_err.bias_dps(),
-                true_scale: yaw_err.scale(w),
-            }
-        })
-        .collect();
-
-    // The paper's analog gyro.
-    let gv = &table.gyro_voltage;
-    let mut gv_err = RateErrors::new(&gv.errors, tilt, seed, "gyro_voltage");
-    let gyro_voltage: Vec<GyroVoltageSample> = sample_times(&truth, gv.sample_rate_hz)
-        .map(|t_s| {
-            let w = truth.at(t_s).yaw_rate_dps;
-            gyro_voltage(
-                gv,
-                &mut gv_err,
-                MonoTime::from_secs_f64(t_s),
-                1.0 / gv.sample_rate_hz,
-                w,
-            )
-        })
-        .collect();
-
-    // Wheels.
-    let o = &table.odometer;
-    let fixed_scale = match opt.car {
-        Car::Hyundai => None,
-        Car::Toyota => Some(o.toyota_scale_error),
-    };
-    let wheels = Wheels::new(&truth, &table.truth, o, fixed_scale, seed);
-    let (wheel_pulses, wheel_speeds) = match opt.car {
-        Car::Hyundai => (
-            wheels.pulses(&truth, o.pulse_rate_hz),
-            wheels.speeds(&truth, o.hyundai_speed_rate_hz, o.hyundai_speed_quantum_kmh),
-        ),
-        Car::Toyota => (
-            Vec::new(),
-            wheels.speeds(&truth, o.toyota_speed_rate_hz, o.toyota_speed_quantum_kmh),
-        ),
-    };
-
+    let (yaw_rate, yaw_err) = can_yaw_rate(&truth, table, opt.car, tilt, seed);
+    let (gyro_voltage, gv_err) = analog_gyro(&truth, table, tilt, seed);
+    let (wheel_pulses, wheel_speeds, wheels) = car_wheels(&truth, table, opt.car, seed);
     let gps = GpsModel::new(&table.gps, &zones, seed).fixes(&truth, &Ellipsoid::default());
-
-    let mut drive = Drive {
+    let drive = Drive {
         scenario: scenario.clone(),
         options: opt,
         zones,
@@ -215,19 +242,27 @@ pub fn simulate(
         gps,
     };
     if opt.from_s.is_some() || opt.duration_s.is_some() {
-        let (from, to) = drive.window_s();
-        if from >= drive.truth.duration_s() {
-            return Err(SimError::CutOutside {
-                from_s: from,
-                duration_s: drive.truth.duration_s(),
-            });
-        }
-        drive.truth.samples = keep(drive.truth.samples, from, to, |s| s.t);
-        drive.yaw_rate = keep(drive.yaw_rate, from, to, |s| s.t);
-        drive.gyro_voltage = keep(drive.gyro_voltage, from, to, |s| s.t);
-        drive.wheel_pulses = keep(drive.wheel_pulses, from, to, |s| s.t);
-        drive.wheel_speeds = keep(drive.wheel_speeds, from, to, |s| s.t);
-        drive.gps = keep(drive.gps, from, to, |s| s.t_valid);
+        return drive.cut();
     }
     Ok(drive)
+}
+
+impl Drive {
+    /// The drive cut to `from_s` and `duration_s` (every stream to the same window).
+    fn cut(mut self) -> Result<Drive, SimError> {
+        let (from, to) = self.window_s();
+        if from >= self.truth.duration_s() {
+            return Err(SimError::CutOutside {
+                from_s: from,
+                duration_s: self.truth.duration_s(),
+            });
+        }
+        self.truth.samples = keep(self.truth.samples, from, to, |s| s.t);
+        self.yaw_rate = keep(self.yaw_rate, from, to, |s| s.t);
+        self.gyro_voltage = keep(self.gyro_voltage, from, to, |s| s.t);
+        self.wheel_pulses = keep(self.wheel_pulses, from, to, |s| s.t);
+        self.wheel_speeds = keep(self.wheel_speeds, from, to, |s| s.t);
+        self.gps = keep(self.gps, from, to, |s| s.t_valid);
+        Ok(self)
+    }
 }

@@ -134,24 +134,65 @@ fn wait_first_frame(
     Ok((now.checked_sub(age).unwrap_or(now), age))
 }
 
+/// With `--start-at-first-frame`: the interface to wait on and the log's first frame
+/// time (on the NMEA log's clock, which must be the CAN log's).
+fn anchor<'a>(
+    a: &'a PlayNmeaArgs,
+    nmea_clock: &Option<String>,
+) -> anyhow::Result<Option<(&'a str, MonoTime)>> {
+    let (Some(iface), Some(log)) = (&a.start_at_first_frame, &a.candump) else {
+        return Ok(None);
+    };
+    let (t, can_clock) = first_frame_time(log, &a.log_iface)?;
+    if let (Some(c), Some(n)) = (&can_clock, nmea_clock)
+        && c != n
+    {
+        bail!("the CAN log's clock is {c:?}, the NMEA log's {n:?}: not one clock");
+    }
+    Ok(Some((iface.as_str(), t)))
+}
+
+/// The interface's socket with kernel receive stamps.
+fn stamped_socket(iface: &str) -> anyhow::Result<CanSocket> {
+    let sock = CanSocket::open(iface).with_context(|| format!("opening CAN interface {iface}"))?;
+    sock.set_recv_timestamp(true)
+        .context("turning on kernel receive stamps (SO_TIMESTAMP)")?;
+    Ok(sock)
+}
+
+/// Writes every line at `start` + its offset; the closing line's counts.
+fn play(port: &mut NmeaPort, timed: &[Timed], start: Instant) -> anyhow::Result<String> {
+    let (mut written, mut dropped, mut late) = (0u64, 0u64, 0u64);
+    let mut late_max = Duration::ZERO;
+    for l in timed {
+        let due = start + l.offset;
+        let now = Instant::now();
+        if due > now {
+            std::thread::sleep(due - now);
+        } else if now - due > Duration::from_millis(10) {
+            late += 1;
+        }
+        late_max = late_max.max(Instant::now().saturating_duration_since(due));
+        match port.write_epoch(&l.bytes).context("writing to the pty")? {
+            WriteOutcome::Written => written += 1,
+            WriteOutcome::Dropped => dropped += 1,
+        }
+        let _ = port.drain_input();
+    }
+    Ok(format!(
+        "lines={} written={written} dropped={dropped} late_over_10ms={late} late_max_ms={:.3}",
+        timed.len(),
+        late_max.as_secs_f64() * 1e3
+    ))
+}
+
 pub fn run(a: &PlayNmeaArgs) -> anyhow::Result<()> {
     let NmeaLog {
         lines,
         clock: nmea_clock,
         skipped,
     } = read_nmea(&a.log)?;
-    let anchor = match (&a.start_at_first_frame, &a.candump) {
-        (Some(iface), Some(log)) => {
-            let (t, can_clock) = first_frame_time(log, &a.log_iface)?;
-            if let (Some(c), Some(n)) = (&can_clock, &nmea_clock)
-                && c != n
-            {
-                bail!("the CAN log's clock is {c:?}, the NMEA log's {n:?}: not one clock");
-            }
-            Some((iface.as_str(), t))
-        }
-        _ => None,
-    };
+    let anchor = anchor(a, &nmea_clock)?;
     let t0 = anchor.map_or(lines[0].0, |(_, t)| t);
     let timed: Vec<Timed> = lines
         .iter()
@@ -161,16 +202,7 @@ pub fn run(a: &PlayNmeaArgs) -> anyhow::Result<()> {
         })
         .collect();
     // The socket first: a frame that arrives before it is open would be missed.
-    let sock = match anchor {
-        Some((iface, _)) => {
-            let sock =
-                CanSocket::open(iface).with_context(|| format!("opening CAN interface {iface}"))?;
-            sock.set_recv_timestamp(true)
-                .context("turning on kernel receive stamps (SO_TIMESTAMP)")?;
-            Some(sock)
-        }
-        None => None,
-    };
+    let sock = anchor.map(|(iface, _)| stamped_socket(iface)).transpose()?;
     let mut port = NmeaPort::pty(&a.pty).context("--pty")?;
     eprintln!(
         "play-nmea: {} lines ({} skipped) from {}, pty {}",
@@ -201,28 +233,8 @@ pub fn run(a: &PlayNmeaArgs) -> anyhow::Result<()> {
             Instant::now()
         }
     };
-    let (mut written, mut dropped, mut late) = (0u64, 0u64, 0u64);
-    let mut late_max = Duration::ZERO;
-    for l in &timed {
-        let due = start + l.offset;
-        let now = Instant::now();
-        if due > now {
-            std::thread::sleep(due - now);
-        } else if now - due > Duration::from_millis(10) {
-            late += 1;
-        }
-        late_max = late_max.max(Instant::now().saturating_duration_since(due));
-        match port.write_epoch(&l.bytes).context("writing to the pty")? {
-            WriteOutcome::Written => written += 1,
-            WriteOutcome::Dropped => dropped += 1,
-        }
-        let _ = port.drain_input();
-    }
+    let done = play(&mut port, &timed, start)?;
     std::thread::sleep(Duration::from_secs_f64(a.linger_s.max(0.0)));
-    eprintln!(
-        "play-nmea: done: lines={} written={written} dropped={dropped} late_over_10ms={late} late_max_ms={:.3}",
-        timed.len(),
-        late_max.as_secs_f64() * 1e3
-    );
+    eprintln!("play-nmea: done: {done}");
     Ok(())
 }

@@ -22,6 +22,23 @@ pub struct InputFaults {
     pub gps_frozen: u32,
 }
 
+impl InputFaults {
+    /// Whether a sample valid at `t` comes out of order after its sensor's `last` one
+    /// (at the same time: a duplicate; earlier: backwards), counted; such a sample is
+    /// dropped.
+    pub fn out_of_order(&mut self, t: crate::MonoTime, last: crate::MonoTime) -> bool {
+        if t > last {
+            return false;
+        }
+        if t == last {
+            self.duplicate += 1;
+        } else {
+            self.backwards += 1;
+        }
+        true
+    }
+}
+
 /// Cumulative counts of the core's own decisions on GPS.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct GateCounters {

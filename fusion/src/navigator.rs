@@ -321,13 +321,8 @@ impl Navigator {
             return self.pose(t_last.unwrap_or(s.t_valid));
         }
         if let Some(t) = t_last
-            && s.t_valid <= t
+            && self.faults.out_of_order(s.t_valid, t)
         {
-            if s.t_valid == t {
-                self.faults.duplicate += 1;
-            } else {
-                self.faults.backwards += 1;
-            }
             return self.pose(t);
         }
         let rate = self.gyro.rate_dps(s.raw);
@@ -434,80 +429,11 @@ impl Navigator {
     }
 
     pub fn on_odometer(&mut self, s: OdometerSample) {
-        let value = match s.reading {
-            OdometerReading::Pulses { delta } => delta,
-            OdometerReading::Speed { speed_mps } => speed_mps,
-        };
-        if !value.is_finite() {
-            self.faults.non_finite += 1;
+        if !self.odometer_usable(&s) {
             return;
         }
-        if let Some((t, _)) = self.last_odo {
-            if s.t_valid <= t {
-                if s.t_valid == t {
-                    self.faults.duplicate += 1;
-                } else {
-                    self.faults.backwards += 1;
-                }
-                return;
-            }
-            if (s.t_valid - t).as_secs_f64() > self.cfg.gates.odo_max_gap_s {
-                self.faults.odo_gaps += 1;
-            }
-        }
-        let implausible = match (s.reading, self.last_odo) {
-            (OdometerReading::Speed { speed_mps }, _) => speed_mps.abs() > MAX_SPEED_MPS,
-            (OdometerReading::Pulses { delta }, Some((t, _))) => {
-                (delta * self.odo_scale).abs() / (s.t_valid - t).as_secs_f64() > MAX_SPEED_MPS
-            }
-            (OdometerReading::Pulses { .. }, None) => false,
-        };
-        if implausible {
-            self.faults.implausible += 1;
-            self.last_odo = Some((s.t_valid, 0.0));
-            return;
-        }
-        // Without a direction signal, the sign comes from the GPS inference.
-        let s = if self.inferred_reverse {
-            OdometerSample {
-                t_valid: s.t_valid,
-                reading: match s.reading {
-                    OdometerReading::Pulses { delta } => OdometerReading::Pulses {
-                        delta: -delta.abs(),
-                    },
-                    OdometerReading::Speed { speed_mps } => OdometerReading::Speed {
-                        speed_mps: -speed_mps.abs(),
-                    },
-                },
-            }
-        } else {
-            s
-        };
-        let (distance, raw, pulses, speed) = match s.reading {
-            OdometerReading::Pulses { delta } => {
-                let d = delta * self.odo_scale;
-                let speed = match self.last_odo {
-                    Some((t, _)) if s.t_valid > t => d / (s.t_valid - t).as_secs_f64(),
-                    _ => 0.0,
-                };
-                (
-                    d,
-                    delta,
-                    delta.abs().ceil().min(u32::MAX as f64) as u32,
-                    speed,
-                )
-            }
-            OdometerReading::Speed { speed_mps } => {
-                let (d_raw, speed) = match self.last_odo {
-                    Some((t, v_prev)) if s.t_valid > t => (
-                        0.5 * (v_prev + speed_mps) * (s.t_valid - t).as_secs_f64(),
-                        speed_mps * self.odo_scale,
-                    ),
-                    _ => (0.0, speed_mps * self.odo_scale),
-                };
-                (d_raw * self.odo_scale, d_raw, 0, speed)
-            }
-        };
+        let s = self.signed_by_inferred_reverse(s);
+        let (distance, raw, pulses, speed) = self.odometer_increment(&s);
         let raw_value = match s.reading {
             OdometerReading::Pulses { .. } => 0.0,
             OdometerReading::Speed { speed_mps } => speed_mps,
@@ -531,6 +457,88 @@ impl Navigator {
             .is_some_and(|(t, back)| back && s.t_valid - t < Span::from_ms(1_000));
         self.window
             .push_odometer(s.t_valid, distance, pulses, speed);
+    }
+
+    /// The odometer input gates: a non-finite value, a sample out of order or
+    /// implausibly fast is counted and dropped (false); a gap is counted and bridged.
+    fn odometer_usable(&mut self, s: &OdometerSample) -> bool {
+        let value = match s.reading {
+            OdometerReading::Pulses { delta } => delta,
+            OdometerReading::Speed { speed_mps } => speed_mps,
+        };
+        if !value.is_finite() {
+            self.faults.non_finite += 1;
+            return false;
+        }
+        if let Some((t, _)) = self.last_odo {
+            if self.faults.out_of_order(s.t_valid, t) {
+                return false;
+            }
+            if (s.t_valid - t).as_secs_f64() > self.cfg.gates.odo_max_gap_s {
+                self.faults.odo_gaps += 1;
+            }
+        }
+        let implausible = match (s.reading, self.last_odo) {
+            (OdometerReading::Speed { speed_mps }, _) => speed_mps.abs() > MAX_SPEED_MPS,
+            (OdometerReading::Pulses { delta }, Some((t, _))) => {
+                (delta * self.odo_scale).abs() / (s.t_valid - t).as_secs_f64() > MAX_SPEED_MPS
+            }
+            (OdometerReading::Pulses { .. }, None) => false,
+        };
+        if implausible {
+            self.faults.implausible += 1;
+            self.last_odo = Some((s.t_valid, 0.0));
+            return false;
+        }
+        true
+    }
+
+    /// Without a direction signal, the sign comes from the GPS inference.
+    fn signed_by_inferred_reverse(&self, s: OdometerSample) -> OdometerSample {
+        if !self.inferred_reverse {
+            return s;
+        }
+        OdometerSample {
+            t_valid: s.t_valid,
+            reading: match s.reading {
+                OdometerReading::Pulses { delta } => OdometerReading::Pulses {
+                    delta: -delta.abs(),
+                },
+                OdometerReading::Speed { speed_mps } => OdometerReading::Speed {
+                    speed_mps: -speed_mps.abs(),
+                },
+            },
+        }
+    }
+
+    /// The sample's distance (m, scaled), raw distance (pulses or unscaled m), pulse
+    /// count for the window and speed (m/s), from the previous sample.
+    fn odometer_increment(&self, s: &OdometerSample) -> (f64, f64, u32, f64) {
+        match s.reading {
+            OdometerReading::Pulses { delta } => {
+                let d = delta * self.odo_scale;
+                let speed = match self.last_odo {
+                    Some((t, _)) if s.t_valid > t => d / (s.t_valid - t).as_secs_f64(),
+                    _ => 0.0,
+                };
+                (
+                    d,
+                    delta,
+                    delta.abs().ceil().min(u32::MAX as f64) as u32,
+                    speed,
+                )
+            }
+            OdometerReading::Speed { speed_mps } => {
+                let (d_raw, speed) = match self.last_odo {
+                    Some((t, v_prev)) if s.t_valid > t => (
+                        0.5 * (v_prev + speed_mps) * (s.t_valid - t).as_secs_f64(),
+                        speed_mps * self.odo_scale,
+                    ),
+                    _ => (0.0, speed_mps * self.odo_scale),
+                };
+                (d_raw * self.odo_scale, d_raw, 0, speed)
+            }
+        }
     }
 
     /// The rear wheels' speeds (m/s, signed by direction), for the differential yaw
@@ -570,13 +578,8 @@ impl Navigator {
             return;
         }
         if let Some(t) = self.last_fix_t_valid
-            && fix.t_valid <= t
+            && self.faults.out_of_order(fix.t_valid, t)
         {
-            if fix.t_valid == t {
-                self.faults.duplicate += 1;
-            } else {
-                self.faults.backwards += 1;
-            }
             return;
         }
         self.last_fix_t_valid = Some(fix.t_valid);

@@ -101,7 +101,7 @@ impl Config {
             max_stamp_age: ms(raw.can.max_stamp_age_ms.unwrap_or(1000)),
             latency: ms(raw.samples.latency_ms.unwrap_or(0)),
             source_instance: raw.samples.source_instance.unwrap_or(0),
-            gear_hold: ms(raw.samples.gear_hold_ms.unwrap_or(2000)),
+            gear_hold: raw.samples.gear_hold_ms.map_or(DEFAULT_GEAR_HOLD, ms),
             status_interval: Duration::from_secs(raw.status.interval_s.unwrap_or(10)),
         };
         match c.interface.strip_prefix(UNIX_PREFIX) {
@@ -190,6 +190,10 @@ impl gpsdr_process::ConfigFile for Config {
         Config::from_toml(text, base)
     }
 }
+
+/// The direction hold's default, the one every path uses (`gpsdr_decode::travel`).
+const DEFAULT_GEAR_HOLD: Duration =
+    Duration::from_nanos(gpsdr_decode::travel::DEFAULT_GEAR_HOLD.as_ns() as u64);
 
 #[cfg(test)]
 mod tests {

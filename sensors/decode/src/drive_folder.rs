@@ -209,7 +209,8 @@ fn read(path: &Path) -> Result<String, DriveError> {
     })
 }
 
-fn open_buf(path: &Path) -> Result<BufReader<File>, DriveError> {
+/// A log of a drive folder, buffered for line reading; the error names the file.
+pub fn open_log(path: &Path) -> Result<BufReader<File>, DriveError> {
     File::open(path)
         .map(|f| BufReader::with_capacity(1 << 16, f))
         .map_err(|source| DriveError::File {
@@ -270,8 +271,8 @@ impl DriveFolder {
     ) -> Result<DriveInputs<'_, BufReader<File>, BufReader<File>>, DriveError> {
         DriveInputs::new(
             &self.mapping,
-            open_buf(&self.dir.join(CAN_LOG))?,
-            open_buf(&self.gps_path)?,
+            open_log(&self.dir.join(CAN_LOG))?,
+            open_log(&self.gps_path)?,
             cfg,
         )
     }
@@ -280,7 +281,7 @@ impl DriveFolder {
         let Some(p) = &self.truth_path else {
             return Ok(None);
         };
-        read_truth(open_buf(p)?)
+        read_truth(open_log(p)?)
             .map(Some)
             .map_err(|source| DriveError::Truth {
                 path: p.clone(),

@@ -13,9 +13,15 @@ use gpsdr_units::time::{MonoTime, Span};
 
 use crate::can_mapping::Travel;
 
-/// How long a direction sample stands for the car's travel: 2 s (20 to 200 periods
-/// of the direction signals in the mappings; gpsdr-can's `gear_hold_ms` default).
-pub const DEFAULT_GEAR_HOLD: Span = Span::from_ms(2_000);
+/// How long a direction sample stands for the car's travel (gpsdr-can's `gear_hold_ms`
+/// default): 3.5 s, so that two consecutive lost frames of the slowest direction signal
+/// gpsdr knows are bridged. That is the RAV4's GEAR_PACKET at about 1 Hz (measured with
+/// `gpsdr decode can` on tests/data/rav4/drive: 66 samples in the minute, largest gap
+/// 1.031 s; three periods 3.09 s); Hyundai's per-wheel direction bits come with every
+/// WHL_PUL11 frame (50 Hz), the simulated Toyota gear frame at 1.1 Hz (largest gap
+/// 0.909 s). A shorter hold turns one lost 1 Hz frame into a moment of "unknown";
+/// a longer one only matters once the signal itself is gone.
+pub const DEFAULT_GEAR_HOLD: Span = Span::from_ms(3_500);
 
 /// The last direction sample, valid for `hold` after its stamp.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

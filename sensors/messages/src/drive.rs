@@ -12,7 +12,7 @@ use std::fs::File;
 use std::io::BufReader;
 
 use gpsdr_decode::candump::CandumpReader;
-use gpsdr_decode::drive_folder::{CAN_LOG, DriveConfig, DriveError, DriveFolder};
+use gpsdr_decode::drive_folder::{CAN_LOG, DriveConfig, DriveError, DriveFolder, open_log};
 use gpsdr_decode::gps_log::GpsLogFixes;
 use gpsdr_decode::travel::DEFAULT_GEAR_HOLD;
 use gpsdr_ipc_types::GpsFixV1;
@@ -63,22 +63,13 @@ pub struct DriveMessages {
     pub counts: DriveMessageCounts,
 }
 
-fn open(path: &std::path::Path) -> Result<BufReader<File>, DriveError> {
-    File::open(path)
-        .map(|f| BufReader::with_capacity(1 << 16, f))
-        .map_err(|source| DriveError::File {
-            path: path.into(),
-            source,
-        })
-}
-
 impl DriveMessages {
     /// The folder's logs with the replays' defaults: no latency on the CAN stamps (the
     /// log's stamps are the receive times), the default gear hold.
     pub fn open(folder: &DriveFolder, cfg: DriveConfig) -> Result<Self, DriveError> {
         Ok(DriveMessages {
-            can: CandumpReader::new(open(&folder.dir.join(CAN_LOG))?),
-            gps: GpsLogFixes::new(open(&folder.gps_path)?, cfg.epoch, cfg.validity),
+            can: CandumpReader::new(open_log(&folder.dir.join(CAN_LOG))?),
+            gps: GpsLogFixes::new(open_log(&folder.gps_path)?, cfg.epoch, cfg.validity),
             decoder: Decoder::new(folder.mapping.clone(), Span::ZERO, 0, DEFAULT_GEAR_HOLD),
             can_iface: cfg.can_iface,
             next_can: VecDeque::new(),

@@ -53,6 +53,20 @@ pub struct HeadingNoise {
     pub straight_curvature_radius_m: f64,
 }
 
+/// What the data showed of a stop window's mean-rate variance, (deg/s)^2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StopRateVar {
+    /// Nothing: the configured white noise and vibration hold.
+    Configured,
+    /// The window's own samples' variance over their number, before the noise is learnt:
+    /// the configured noise, raised to it where the window was noisier. A phone's first
+    /// stop window otherwise counted as 0.01 deg/s of mean-rate sigma when its own ten
+    /// samples said 0.12, and the bias it set was claimed ten times too well.
+    AtLeast(f64),
+    /// Learnt ([`crate::noise_learning`]): replaces the configured.
+    Learnt(f64),
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HeadingFilter {
     /// Covariance of [d_theta deg, d_sf, d_vbias].
@@ -132,16 +146,15 @@ impl HeadingFilter {
     }
 
     /// Zero-rate update (eq. 3): the car did not turn over the window, so the gyro's
-    /// yaw change `gyro_dtheta_deg` is all error. `stopped` picks the stop noise, and a
-    /// stop's mean-rate variance learnt from the data ((deg/s)^2,
-    /// [`crate::noise_learning`]) replaces the configured white noise and vibration;
-    /// straight windows add the road curvature at `speed_mps`.
+    /// yaw change `gyro_dtheta_deg` is all error. `stopped` picks the stop noise, and
+    /// `stop_var` says what the data showed of a stop window's mean rate
+    /// ([`StopRateVar`]); straight windows add the road curvature at `speed_mps`.
     pub fn update_zero_rate(
         &mut self,
         gyro_dtheta_deg: f64,
         dt_s: f64,
         sf: f64,
-        (stopped, learnt_stop_var): (bool, Option<f64>),
+        (stopped, stop_var): (bool, StopRateVar),
         speed_mps: f64,
     ) -> (HeadingCorrection, Innovation) {
         let h = Vector3::new(0.0, 0.0, -sf * dt_s);
@@ -153,9 +166,12 @@ impl HeadingFilter {
                 (speed_mps.abs() / n.straight_curvature_radius_m.max(1.0)).to_degrees();
             n.straight_rate_sigma_dps.hypot(curvature_dps)
         };
-        let r = match learnt_stop_var.filter(|_| stopped) {
-            Some(var) => var * dt_s * dt_s,
-            None => self.integrated_noise_var(dt_s) + (rate_sigma * dt_s).powi(2),
+        let configured = self.integrated_noise_var(dt_s) + (rate_sigma * dt_s).powi(2);
+        let r = match stop_var {
+            _ if !stopped => configured,
+            StopRateVar::Configured => configured,
+            StopRateVar::AtLeast(var) => configured.max(var * dt_s * dt_s),
+            StopRateVar::Learnt(var) => var * dt_s * dt_s,
         };
         let (x, inn, t) = scalar_update_gain(&mut self.p, &h, gyro_dtheta_deg, r, None);
         self.transform = t * self.transform;
@@ -260,6 +276,38 @@ mod tests {
             straight_rate_sigma_dps: 0.3,
             straight_curvature_radius_m: 3_000.0,
         }
+    }
+
+    #[test]
+    fn a_stop_window_noisier_than_configured_weighs_as_its_own_samples_say() {
+        // A phone's first stop window: ten samples of 0.37 deg/s, so its mean carries
+        // 0.117 deg/s, against the configured 0.01 deg/s/sqrt(Hz) and 0.005 deg/s.
+        let own = 0.37f64.powi(2) / 10.0;
+        let update = |var| {
+            let mut f = HeadingFilter::new(0.1, 0.01, 1.0, noise());
+            let (_, inn) = f.update_zero_rate(0.5, 1.0, 1.0, (true, var), 0.0);
+            (f.bias_sigma_units(), inn.sigma)
+        };
+        let (configured, _) = update(StopRateVar::Configured);
+        let (at_least, inn_sigma) = update(StopRateVar::AtLeast(own));
+        assert!(configured < 0.012, "{configured}");
+        assert!((at_least - 0.117).abs() < 0.002, "{at_least}");
+        assert!(
+            (inn_sigma.powi(2) - (1.0 + own)).abs() < 1e-9,
+            "{inn_sigma}"
+        );
+        // A quieter window than configured does not make the update more confident.
+        let (quiet, _) = update(StopRateVar::AtLeast(1e-8));
+        assert_eq!(quiet, configured);
+        // Learnt, it replaces the configured either way.
+        let (learnt, _) = update(StopRateVar::Learnt(1e-6));
+        assert!(learnt < 0.0011, "{learnt}");
+        // Moving, the straight-road noise holds whatever the stop evidence.
+        let mut f = HeadingFilter::new(0.1, 0.01, 1.0, noise());
+        let mut g = f;
+        let _ = f.update_zero_rate(0.5, 1.0, 1.0, (false, StopRateVar::Learnt(1e-6)), 10.0);
+        let _ = g.update_zero_rate(0.5, 1.0, 1.0, (false, StopRateVar::Configured), 10.0);
+        assert_eq!(f, g);
     }
 
     #[test]

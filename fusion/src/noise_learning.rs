@@ -207,6 +207,9 @@ pub struct NoiseLearner {
     prev_run: Option<(f64, f64, f64)>,
     /// The bias random walk's variance rate, (deg/s)^2/s, from stop-to-stop means.
     bias_rw_sq: RobustMean,
+    /// The configured random walk, deg/s/sqrt(s): what is learnt only raises it (see
+    /// [`Self::bias_random_walk_dps_rt_s`]).
+    bias_rw_seed_dps_rt_s: f64,
     /// The bias and its variance the filter claimed as the car came to rest, deg/s and
     /// (deg/s)^2: what driving left, before the stop's own updates.
     rest_claim: Option<(f64, f64)>,
@@ -248,6 +251,7 @@ impl NoiseLearner {
             run: (0.0, 0.0, 0.0),
             prev_run: None,
             bias_rw_sq: RobustMean::seeded(seed_bias_rw_dps_rt_s.powi(2), SEED_WEIGHT),
+            bias_rw_seed_dps_rt_s: seed_bias_rw_dps_rt_s.max(0.0),
             rest_claim: None,
             drive_bias_ratio: RobustMean::seeded(1.0, SEED_WEIGHT),
             smoothing: Default::default(),
@@ -386,12 +390,29 @@ impl NoiseLearner {
     }
 
     /// The gyro bias's random walk learnt from stop-to-stop means, deg/s/sqrt(s), once
-    /// three pairs of stops are in (`None` before).
+    /// three pairs of stops are in (`None` before); never below the configured value.
+    ///
+    /// Raise-only, as the GPS position sigma is, and for the same reason: what the pairs
+    /// measure is a lower bound of what the filter needs. The filter models the bias as a
+    /// random walk; a real gyro's in-run bias is closer to a Gauss-Markov (thermal) or
+    /// flicker process, whose squared change per second of lag falls as the lag grows.
+    /// Stops are 60 to 200 s apart, but a stop's own updates average over seconds, where
+    /// the walk per second is largest: on the simulated city's stops (Gauss-Markov 0.02
+    /// deg/s, 300 s, the configured 0.0017 deg/s/sqrt(s) over short spans) the true bias's
+    /// own stop-to-stop changes read 0.00143 (130 pairs, seeds 0 to 9), and the learnt
+    /// walk 0.0013, which made the bias at stops' ends over-confident (89 % within 2
+    /// sigmas; with 0.0017, 91 %). A better gyro than the configured one keeps the
+    /// configured walk unless its car's configuration says otherwise.
     pub fn bias_random_walk_dps_rt_s(&mut self) -> Option<f64> {
         if !self.enabled || self.bias_rw_sq.n < 2 * SEED_WEIGHT {
             return None;
         }
-        let rw = self.bias_rw_sq.value.max(0.0).sqrt();
+        let rw = self
+            .bias_rw_sq
+            .value
+            .max(0.0)
+            .sqrt()
+            .max(self.bias_rw_seed_dps_rt_s);
         Some(self.clamp(rw, (0.0, bounds::BIAS_RW_MAX_DPS_RT_S)))
     }
 

@@ -229,7 +229,10 @@ fn covariances_stay_symmetric_positive_semi_definite() {
                         rng.gauss(1.0),
                         dt,
                         1.0,
-                        (rng.uniform() < 0.5, None),
+                        (
+                            rng.uniform() < 0.5,
+                            gpsdr_fusion::heading_filter::StopRateVar::Configured,
+                        ),
                         rng.uniform() * 30.0,
                     );
                 }

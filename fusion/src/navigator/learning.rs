@@ -1,6 +1,7 @@
 //! Feeding the noise learner ([`crate::noise_learning`]) and using what it learnt.
 
 use super::*;
+use crate::heading_filter::StopRateVar;
 use crate::motion_window::MotionWindow;
 
 /// The course bank's step between courses, s.
@@ -55,9 +56,16 @@ impl Navigator {
         self.learnt = self.noise.learnt();
     }
 
-    /// A stop window's mean-rate variance, (deg/s)^2, when learnt.
-    pub(super) fn stop_rate_var(&mut self, dt_s: f64, w: &MotionWindow) -> Option<f64> {
-        self.noise.stop_mean_var(dt_s, w.yaw_rate_std_dps)
+    /// What the data showed of a stop window's mean-rate variance: learnt, or before that
+    /// (learning on) the window's own samples' variance over their number.
+    pub(super) fn stop_rate_var(&mut self, dt_s: f64, w: &MotionWindow) -> StopRateVar {
+        if let Some(var) = self.noise.stop_mean_var(dt_s, w.yaw_rate_std_dps) {
+            return StopRateVar::Learnt(var);
+        }
+        if self.noise.enabled() && w.gyro_samples > 1 && w.yaw_rate_std_dps.is_finite() {
+            return StopRateVar::AtLeast(w.yaw_rate_std_dps.powi(2) / f64::from(w.gyro_samples));
+        }
+        StopRateVar::Configured
     }
 
     /// A usable course: its residual against dead reckoning, for the lag and the

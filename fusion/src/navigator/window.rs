@@ -205,7 +205,7 @@ impl Navigator {
         let learnt_var = if stopped {
             self.stop_rate_var(closed.dt_s, w)
         } else {
-            None
+            crate::heading_filter::StopRateVar::Configured
         };
         let (c, inn) = self.heading_filter.update_zero_rate(
             closed.gyro_dtheta_deg,

@@ -215,6 +215,28 @@ fn the_bias_random_walk_is_learnt_from_stop_to_stop_means() {
 }
 
 #[test]
+fn a_bias_steadier_than_configured_keeps_the_configured_walk() {
+    // The same stops with a bias that never moves: the pairs read about 0, a lower bound
+    // of the walk over the seconds a stop averages; the configured 0.0017 holds.
+    let mut l = NoiseLearner::new(true, 0.011, 0.0017, 0.0, 3.33);
+    let mut rng = Noise(22);
+    let mut t = 0.0;
+    for _ in 0..60 {
+        for _ in 0..50 {
+            t += 1.0;
+            l.on_window(t, 100, 1.0, None, false);
+        }
+        for k in 0..10 {
+            t += 1.0;
+            let w = stop_window(&mut rng, 100, 0.3, 0.06);
+            l.on_window(t, 100, 1.0, Some(w), k > 0);
+        }
+    }
+    assert!(l.bias_rw_sq.value.sqrt() < 0.001, "{}", l.bias_rw_sq.value);
+    assert_eq!(l.bias_random_walk_dps_rt_s(), Some(0.0017));
+}
+
+#[test]
 fn a_warm_start_takes_stored_values_in_bounds_and_refuses_a_corrupt_set() {
     let stored = StoredNoise {
         gyro_rate_hz: 10.0,

@@ -30,6 +30,8 @@ pub struct PoseRow {
     pub gps_rejected: bool,
     pub reacquired: bool,
     pub yaw_sign_suspect: bool,
+    /// The gyro bias's 1-sigma as the core reports it, deg/s.
+    pub gyro_bias_sigma_dps: f64,
 }
 
 impl PoseRow {
@@ -58,11 +60,12 @@ impl PoseRow {
             gps_rejected: p.flags.gps_rejected,
             reacquired: p.flags.reacquired,
             yaw_sign_suspect: p.flags.yaw_sign_suspect,
+            gyro_bias_sigma_dps: p.gyro_bias_sigma_dps,
         }
     }
 }
 
-pub const CSV_HEADER: &str = "t_s,utc_ns,lat_deg,lon_deg,alt_m,heading_deg,speed_mps,yaw_rate_dps,distance_m,motion_class,mode,h_err_1sigma_m,heading_sigma_deg,ellipse_major_m,ellipse_minor_m,ellipse_orientation_deg,gyro_bias_dps,gyro_sf,odo_scale,reversing,gps_rejected,reacquired,yaw_sign_suspect";
+pub const CSV_HEADER: &str = "t_s,utc_ns,lat_deg,lon_deg,alt_m,heading_deg,speed_mps,yaw_rate_dps,distance_m,motion_class,mode,h_err_1sigma_m,heading_sigma_deg,ellipse_major_m,ellipse_minor_m,ellipse_orientation_deg,gyro_bias_dps,gyro_sf,odo_scale,reversing,gps_rejected,reacquired,yaw_sign_suspect,gyro_bias_sigma_dps";
 
 /// An empty cell for `None`, else `v` with `digits` decimals.
 fn optf(v: Option<f64>, digits: usize) -> String {
@@ -80,7 +83,7 @@ fn optf(v: Option<f64>, digits: usize) -> String {
 pub fn write_csv_row(w: &mut impl Write, r: &PoseRow) -> io::Result<()> {
     writeln!(
         w,
-        "{:.3},{},{},{},{},{},{:.3},{:.3},{:.3},{},{},{},{},{:.3},{:.3},{:.1},{:.5},{:.6},{:.6},{},{},{},{}",
+        "{:.3},{},{},{},{},{},{:.3},{:.3},{:.3},{},{},{},{},{:.3},{:.3},{:.1},{:.5},{:.6},{:.6},{},{},{},{},{:.5}",
         r.t_s,
         r.utc_ns.map_or(String::new(), |x| x.to_string()),
         optf(r.lat_deg, 9),
@@ -104,6 +107,7 @@ pub fn write_csv_row(w: &mut impl Write, r: &PoseRow) -> io::Result<()> {
         r.gps_rejected as u8,
         r.reacquired as u8,
         r.yaw_sign_suspect as u8,
+        r.gyro_bias_sigma_dps,
     )
 }
 

@@ -20,6 +20,9 @@ pub struct InputFaults {
     pub gyro_spikes: u32,
     /// GPS fixes whose UTC did not advance: a frozen receiver (not used).
     pub gps_frozen: u32,
+    /// GPS fixes that arrived before the gyro had reached their time of validity and
+    /// waited for it (used then; `navigator/early_fix.rs`).
+    pub fixes_held: u32,
 }
 
 impl InputFaults {

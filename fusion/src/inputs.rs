@@ -36,6 +36,10 @@ pub struct OdometerSample {
 pub struct GpsFix {
     /// The fix's time of validity on the monotonic clock.
     pub t_valid: MonoTime,
+    /// When the fix was received (its reader's stamp, on the same clock), after
+    /// `t_valid` by the receiver's latency. A fix that reaches the core before the gyro
+    /// has passed its time waits until the gyro passes this (`navigator/early_fix.rs`).
+    pub t_receive: MonoTime,
     /// The fix's UTC time, ns since the Unix epoch, if the receiver gave date and time.
     pub utc_ns: Option<i64>,
     /// Latitude, longitude and altitude (`h_m` is the altitude above the ellipsoid if

@@ -25,6 +25,7 @@ use crate::time::{MonoTime, Span};
 use crate::units::{EnuVelocity, heading_diff_deg, wrap_deg_180};
 use crate::velocity_filter::VelocityFilter;
 
+mod early_fix;
 mod gps_updates;
 mod learning;
 mod output;
@@ -123,6 +124,8 @@ pub struct Navigator {
     gates: GateCounters,
     flags: PoseFlags,
     last_fix_t_valid: Option<MonoTime>,
+    /// A fix valid after the newest gyro sample, waiting for the gyro ([`early_fix`]).
+    held_fix: Option<GpsFix>,
     last_fix_utc_ns: Option<i64>,
     last_gyro_gap: Option<MonoTime>,
     /// Offsets (GPS - DR, ENU m) of the current run of rejected position fixes.
@@ -249,6 +252,7 @@ impl Navigator {
             gates: GateCounters::default(),
             flags: PoseFlags::default(),
             last_fix_t_valid: None,
+            held_fix: None,
             last_fix_utc_ns: None,
             last_gyro_gap: None,
             rejected_run: Vec::new(),
@@ -358,6 +362,7 @@ impl Navigator {
 
     /// A gyro sample: dead-reckon to its time and return the pose there.
     pub fn on_gyro(&mut self, s: GyroSample) -> Pose {
+        self.release_fix_received_before(s.t_valid);
         let t_last = self.last_gyro.map(|(t, _)| t);
         if !s.raw.is_finite() {
             self.faults.non_finite += 1;
@@ -468,10 +473,12 @@ impl Navigator {
         self.last_gyro = Some((t, raw));
         self.yaw_rate_dps = 0.0;
         self.push_history(t);
+        self.release_held_fix(t);
         self.pose(t)
     }
 
     pub fn on_odometer(&mut self, s: OdometerSample) {
+        self.release_fix_received_before(s.t_valid);
         if !self.odometer_usable(&s) {
             return;
         }
@@ -609,7 +616,13 @@ impl Navigator {
         self.window.push_wheel_yaw(yaw_dps);
     }
 
+    /// A GPS fix. One valid after the newest gyro sample waits until the gyro passes its
+    /// time ([`early_fix`]); checks on its values happen when it is used.
     pub fn on_gps(&mut self, fix: GpsFix) {
+        self.take_fix(fix);
+    }
+
+    fn use_fix(&mut self, fix: GpsFix) {
         let finite = fix
             .position
             .is_none_or(|p| p.lat_deg.is_finite() && p.lon_deg.is_finite() && p.h_m.is_finite())

@@ -169,6 +169,7 @@ fn frozen_gps_is_detected_as_such_not_by_the_gate() {
                 let t_valid = f.t_valid;
                 *f = GpsFix {
                     t_valid,
+                    t_receive: f.t_receive,
                     ..frozen.unwrap()
                 };
             }
@@ -245,6 +246,77 @@ fn a_fix_that_arrives_ahead_of_the_gyro_is_compared_with_dr_carried_to_its_time(
     );
     assert!(in_order < 1.5, "{in_order}");
     assert!(early < 1.5, "{early}");
+}
+
+#[test]
+fn a_fix_ahead_of_the_gyro_waits_for_it_and_the_odometer_scale_is_learnt_as_in_order() {
+    // Wheels 2 % longer than assumed; the CAN reader 0.6 s behind the GPS reader. Used
+    // on arrival, each fix's speed update saw the odometer's count up to the newest
+    // gyro sample, 0.4 s of its 1 s interval, and the scale was learnt wrong (or its
+    // updates all gated). Held until the gyro reaches them, the fixes meet the history
+    // a replay gives them.
+    // A latency off the gyro's 10 ms grid: this test's drive puts a fix received at the
+    // same time as a gyro sample before it, gpsdr replay's merge after it (CAN first).
+    let sensors = Sensors {
+        metres_per_pulse: 0.4203 * 1.02,
+        gps_latency_s: 0.205,
+        ..Sensors::default()
+    };
+    let drive = motorway(180.0, &sensors, 63);
+    let mut ahead = Drive {
+        events: drive.events.clone(),
+        truth: drive.truth.clone(),
+    };
+    for (t_rx, e) in ahead.events.iter_mut() {
+        if let Event::Gps(f) = e {
+            *t_rx = f.t_valid - Span::from_ms(600);
+        }
+    }
+    ahead.events.sort_by_key(|(t, _)| *t);
+    let (mut a, mut b) = (nav(), nav());
+    let in_order = run(&mut a, &drive);
+    let early = run(&mut b, &ahead);
+    let (pa, pb) = (in_order.last().unwrap(), early.last().unwrap());
+    println!(
+        "odometer scale: in order {:.5}, fixes 0.6 s ahead {:.5} (true {:.5}); fixes held {}",
+        pa.odo_scale,
+        pb.odo_scale,
+        0.4203 * 1.02,
+        pb.faults.fixes_held
+    );
+    assert!(
+        (pa.odo_scale / (0.4203 * 1.02) - 1.0).abs() < 0.003,
+        "{}",
+        pa.odo_scale
+    );
+    assert!(
+        (pb.odo_scale / pa.odo_scale - 1.0).abs() < 0.001,
+        "{}",
+        pb.odo_scale
+    );
+    assert_eq!(pa.faults.fixes_held, 0);
+    assert!(pb.faults.fixes_held > 150, "{}", pb.faults.fixes_held);
+    // Against truth, pose by pose from the 30th second to the last fix (the drive's last
+    // fix is still held at its end: no gyro sample reaches it). A held fix is used before
+    // the first CAN sample after its receive time, where the in-order run uses it: the
+    // two runs give the same poses.
+    let n = in_order.len().min(early.len()) - 200;
+    let mut diff: Vec<f64> = (3_000..n)
+        .map(|i| error_m(&early[i], &drive, i) - error_m(&in_order[i], &drive, i))
+        .collect();
+    diff.sort_by(f64::total_cmp);
+    let p99 = diff[diff.len() * 99 / 100];
+    let (e_in, e_early) = (mean_error_m(&drive), mean_error_m(&ahead));
+    println!(
+        "error against truth, fixes 0.6 s ahead minus in order: p99 {p99:.4} m, from {:.4} to {:.4} m; mean {e_early:.4} m against {e_in:.4} m",
+        diff[0],
+        diff[diff.len() - 1]
+    );
+    assert!(
+        diff[0].abs() < 1e-9 && diff[diff.len() - 1].abs() < 1e-9,
+        "{p99}"
+    );
+    assert!((e_early - e_in).abs() < 1e-9, "{e_early} {e_in}");
 }
 
 /// Property: random streams (gaps, duplicates, time going backwards, NaN, absurd
@@ -328,6 +400,7 @@ fn random_streams_never_panic_or_give_nan() {
                 };
                 n.on_gps(GpsFix {
                     t_valid: tv - Span::from_ms((rng.uniform() * 500.0) as i64),
+                    t_receive: tv,
                     utc_ns: Some(t + (rng.uniform() * 3.0) as i64 * 1_000_000_000),
                     position: Some(gpsdr_fusion::Geodetic {
                         lat_deg: lat,

@@ -44,6 +44,7 @@ pub fn gps_input(m: &GpsFixV1) -> GpsFix {
     let speed_mps = has(gv::SPEED).then_some(m.speed_mps);
     GpsFix {
         t_valid: m.header.t_valid(),
+        t_receive: m.header.t_receive(),
         utc_ns: has(gv::UTC).then_some(m.utc_ns),
         position,
         speed_mps,

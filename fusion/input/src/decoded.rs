@@ -88,6 +88,7 @@ pub fn core_fix(t: &TimedFix) -> Option<GpsFix> {
     };
     Some(GpsFix {
         t_valid,
+        t_receive: t.t_available,
         utc_ns: f.utc_unix_ns(),
         position,
         speed_mps: f.speed_mps,

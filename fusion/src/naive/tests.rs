@@ -14,6 +14,7 @@ fn at(ms: i64) -> MonoTime {
 fn fix(ms: i64, pos: Geodetic, speed_mps: f64, course_deg: f64) -> GpsFix {
     GpsFix {
         t_valid: at(ms),
+        t_receive: at(ms),
         utc_ns: None,
         position: Some(pos),
         speed_mps: Some(speed_mps),

@@ -224,8 +224,10 @@ pub fn simulate(legs: &[Leg], heading0_deg: f64, s: &Sensors, seed: u64) -> Driv
                     lon_deg: tr.position.lon_deg + noise.gauss(s.gps_pos_sigma_m) / 88_000.0,
                     h_m: tr.position.h_m,
                 };
+                let rx = tv + Span::from_secs_f64(s.gps_latency_s);
                 let fix = GpsFix {
                     t_valid: tv,
+                    t_receive: rx,
                     utc_ns: Some(1_700_000_000_000_000_000 + (t * 1e9) as i64),
                     position: Some(p),
                     speed_mps: Some((speed.abs() + noise.gauss(s.gps_speed_sigma_mps)).max(0.0)),
@@ -244,7 +246,7 @@ pub fn simulate(legs: &[Leg], heading0_deg: f64, s: &Sensors, seed: u64) -> Driv
                         speed_mps: Some(speed.abs()),
                     },
                 };
-                events.push((tv + Span::from_secs_f64(s.gps_latency_s), Event::Gps(fix)));
+                events.push((rx, Event::Gps(fix)));
             }
         }
     }

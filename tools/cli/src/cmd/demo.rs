@@ -47,6 +47,18 @@ pub struct DemoArgs {
     /// Pace of the live run, times real time (the CAN log's clock)
     #[arg(long, value_name = "X", default_value_t = 4.0)]
     pub speed: f64,
+    /// Show the live run in a browser: `gpsdr view` of its bus (prints the URL, serves
+    /// until SIGINT or SIGTERM after the run)
+    #[arg(long, conflicts_with = "offline")]
+    pub view: bool,
+    /// The view's address and port (port 0: a free one)
+    #[arg(
+        long,
+        value_name = "ADDR:PORT",
+        default_value = "127.0.0.1:8080",
+        requires = "view"
+    )]
+    pub listen: std::net::SocketAddr,
 }
 
 /// The RAV4 minute in the repository, as a clean path (the page shows it: not
@@ -86,6 +98,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     let (track, error) = plots(&a.out, origin, &drive.track, t0, a.outage, &runs)?;
     let page = a.out.join("index.html");
     write_page(&page, "gpsdr demo", STYLE, &body(&dir, a.outage, &runs))?;
+    let mut view = None;
     if !a.offline {
         let (poses, lsb) = (first.poses, first.yaw_lsb_dps);
         let live = crate::cmd::demo_live::run(&crate::cmd::demo_live::LiveRun {
@@ -97,6 +110,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             expected: usize::try_from(poses).unwrap_or(usize::MAX),
             truth,
             t0_s: t0,
+            view: a.view.then_some(a.listen),
         })?;
         let offline_end = runs[0].report.end_error_m;
         println!(
@@ -108,6 +122,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
                 .map_or("no position".to_owned(), |e| format!("{e:.2} m")),
             live.max_error_m
         );
+        view = live.view;
     }
     println!(
         "\nplots: {} and {}\nopen {} in a browser",
@@ -115,6 +130,9 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         error.display(),
         page.display()
     );
+    if let Some(v) = view {
+        v.serve_until_signal()?;
+    }
     Ok(())
 }
 

@@ -24,6 +24,8 @@ pub struct LiveResult {
     /// Horizontal error against truth at the end of the outage, m.
     pub end_error_m: Option<f64>,
     pub max_error_m: f64,
+    /// `gpsdr view` of the run's bus, when asked for (`gpsdr demo --view`).
+    pub view: Option<crate::cmd::view::BusView>,
 }
 
 const BINARIES: [(&str, &str); 3] = [
@@ -150,6 +152,8 @@ pub struct LiveRun<'a> {
     pub truth: &'a Truth,
     /// The drive's first input, seconds on its clock.
     pub t0_s: f64,
+    /// Serve `gpsdr view` of the run's bus on this address.
+    pub view: Option<std::net::SocketAddr>,
 }
 
 /// The GPS log without the outage's sentences and the processes' configurations, in
@@ -298,6 +302,7 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
         expected,
         truth,
         t0_s,
+        view,
     } = *r;
     let [gps_exe, can_exe, daemon_exe] = binaries()?;
     let live = out.join("live");
@@ -312,6 +317,9 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
         "\nlive: gpsdrd, gpsdr-can --replay and gpsdr-gps --replay as separate processes at {speed} \
          times real time ({cut} GPS sentences of the outage removed from the log)"
     );
+    let view = view
+        .map(|addr| crate::cmd::view::BusView::start(addr, &bus_cfg))
+        .transpose()?;
     let bus = Bus::open("gpsdr-demo", &bus_cfg).context("opening the demo's bus")?;
     let poses = bus.subscriber(FUSION_POSE)?;
     let waitset = WaitSetBuilder::new()
@@ -393,5 +401,6 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
         wall_s,
         end_error_m,
         max_error_m,
+        view,
     })
 }

@@ -14,6 +14,7 @@ pub mod replay_recording;
 pub mod services;
 pub mod sim;
 pub mod sub;
+pub mod view;
 
 use clap::{Args, Parser, Subcommand};
 use gpsdr_ipc_types::BusConfig;
@@ -60,6 +61,7 @@ pub enum Command {
     Calibrate(calibrate::CalibrateArgs),
     NmeaOut(nmea_out::NmeaOutArgs),
     PlayNmea(play_nmea::PlayNmeaArgs),
+    View(view::ViewArgs),
     #[command(hide = true)]
     PubTest(pub_test::PubTestArgs),
 }
@@ -78,6 +80,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Calibrate(a) => calibrate::run(&a),
         Command::NmeaOut(a) => nmea_out::run(&bus, &a),
         Command::PlayNmea(a) => play_nmea::run(&a),
+        Command::View(a) => view::run(&bus, &a),
         Command::PubTest(a) => pub_test::run(&bus, &a),
     }
 }

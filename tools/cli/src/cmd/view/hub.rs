@@ -1,0 +1,228 @@
+//! Between the pose source and the browsers: the source leaves its newest pose and
+//! status in a slot (a short lock, never a wait on a browser); the broadcaster takes
+//! them at most [`FRAME_INTERVAL`] apart and offers each event to every browser's
+//! bounded queue, counting what a full queue drops.
+
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::Duration;
+
+use gpsdr_ipc_types::{PoseV1, StatusV1, StatusV2};
+use serde_json::{Value, json};
+
+use super::event::{self, Origin, TrackPoint};
+
+/// The fastest a browser is updated: 10 frames a second.
+pub const FRAME_INTERVAL: Duration = Duration::from_millis(100);
+/// Frames a browser's queue holds (3 s at 10 frames a second, and the statuses).
+pub const QUEUE_FRAMES: usize = 32;
+/// Track points kept for a browser that connects late (an hour at 10 a second).
+pub const HISTORY_POINTS: usize = 36_000;
+/// Browsers served at once; one more gets 503.
+pub const MAX_CLIENTS: usize = 16;
+
+/// One server-sent event, ready to write.
+pub type Frame = Arc<str>;
+
+fn frame(name: &str, data: &Value) -> Frame {
+    format!("event: {name}\ndata: {data}\n\n").into()
+}
+
+#[derive(Default)]
+struct Slot {
+    pose: Option<PoseV1>,
+    poses: u64,
+    status: Option<Value>,
+    /// A version-2 status has arrived: version 1's are ignored from then on.
+    has_v2: bool,
+    ended: Option<Value>,
+}
+
+struct Client {
+    tx: SyncSender<Frame>,
+    dropped: Arc<AtomicU64>,
+    alive: Arc<AtomicBool>,
+}
+
+struct Fanout {
+    origin: Origin,
+    history: VecDeque<TrackPoint>,
+    status: Option<Frame>,
+    ended: Option<Frame>,
+    clients: Vec<Client>,
+    last_sent: u64,
+}
+
+/// What a browser's stream reads: its queue and its drop count. Dropping it frees the
+/// browser's place.
+pub struct Subscription {
+    pub rx: Receiver<Frame>,
+    pub dropped: Arc<AtomicU64>,
+    alive: Arc<AtomicBool>,
+}
+
+impl Drop for Subscription {
+    fn drop(&mut self) {
+        self.alive.store(false, Ordering::Release);
+    }
+}
+
+pub struct Hub {
+    source: Value,
+    slot: Mutex<Slot>,
+    fanout: Mutex<Fanout>,
+    connected: AtomicBool,
+    dropped_total: AtomicU64,
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    // A panicked holder left plain data behind; the view goes on with it.
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl Hub {
+    /// `source` says where the poses come from (shown on the page).
+    pub fn new(source: Value) -> Arc<Hub> {
+        Arc::new(Hub {
+            source,
+            slot: Mutex::new(Slot::default()),
+            fanout: Mutex::new(Fanout {
+                origin: Origin::default(),
+                history: VecDeque::new(),
+                status: None,
+                ended: None,
+                clients: Vec::new(),
+                last_sent: 0,
+            }),
+            connected: AtomicBool::new(false),
+            dropped_total: AtomicU64::new(0),
+        })
+    }
+
+    /// The newest pose (the source's side: no wait on any browser).
+    pub fn offer_pose(&self, p: &PoseV1) {
+        let mut s = lock(&self.slot);
+        s.pose = Some(*p);
+        s.poses += 1;
+    }
+
+    pub fn offer_status_v1(&self, st: &StatusV1) {
+        let mut s = lock(&self.slot);
+        if !s.has_v2 {
+            s.status = Some(event::status_v1(st));
+        }
+    }
+
+    pub fn offer_status_v2(&self, st: &StatusV2) {
+        let mut s = lock(&self.slot);
+        s.has_v2 = true;
+        s.status = Some(event::status_v2(st));
+    }
+
+    /// The source has no more poses (a replay's end): `summary` is shown.
+    pub fn offer_end(&self, summary: Value) {
+        lock(&self.slot).ended = Some(summary);
+    }
+
+    /// Whether a browser has ever opened the event stream.
+    pub fn has_had_client(&self) -> bool {
+        self.connected.load(Ordering::Acquire)
+    }
+
+    /// Frames dropped, all browsers together.
+    pub fn dropped_total(&self) -> u64 {
+        self.dropped_total.load(Ordering::Relaxed)
+    }
+
+    /// A new browser: its queue, starting with the track so far and the last status.
+    /// `None` when [`MAX_CLIENTS`] are connected.
+    pub fn subscribe(&self) -> Option<Subscription> {
+        let mut f = lock(&self.fanout);
+        f.clients.retain(|c| c.alive.load(Ordering::Acquire));
+        if f.clients.len() >= MAX_CLIENTS {
+            return None;
+        }
+        let (tx, rx) = sync_channel(QUEUE_FRAMES + 3);
+        let hello = json!({
+            "source": self.source,
+            "frame_interval_ms": FRAME_INTERVAL.as_millis() as u64,
+            "queue_frames": QUEUE_FRAMES,
+            "points": f.history.iter().collect::<Vec<_>>(),
+        });
+        // Room for these three is reserved above the queue's size: they always fit.
+        let _ = tx.try_send(frame("hello", &hello));
+        for fr in [&f.status, &f.ended].into_iter().flatten() {
+            let _ = tx.try_send(fr.clone());
+        }
+        let dropped = Arc::new(AtomicU64::new(0));
+        let alive = Arc::new(AtomicBool::new(true));
+        f.clients.push(Client {
+            tx,
+            dropped: dropped.clone(),
+            alive: alive.clone(),
+        });
+        self.connected.store(true, Ordering::Release);
+        Some(Subscription { rx, dropped, alive })
+    }
+
+    /// One broadcast: what the slot holds that is new, to every browser.
+    pub fn broadcast(&self) {
+        let (pose, poses, status, ended) = {
+            let mut s = lock(&self.slot);
+            (s.pose.take(), s.poses, s.status.take(), s.ended.take())
+        };
+        let mut f = lock(&self.fanout);
+        let mut frames = Vec::new();
+        if let Some(st) = status {
+            let fr = frame("status", &st);
+            f.status = Some(fr.clone());
+            frames.push(fr);
+        }
+        if let Some(p) = pose.filter(|_| poses > f.last_sent) {
+            f.last_sent = poses;
+            let (ev, point) = event::pose(&p, poses, &mut f.origin);
+            if f.history.len() >= HISTORY_POINTS {
+                f.history.pop_front();
+            }
+            f.history.push_back(point);
+            frames.push(frame("pose", &ev));
+        }
+        if let Some(e) = ended {
+            let fr = frame("end", &e);
+            f.ended = Some(fr.clone());
+            frames.push(fr);
+        }
+        if frames.is_empty() {
+            return;
+        }
+        f.clients.retain(|c| {
+            for fr in &frames {
+                match c.tx.try_send(fr.clone()) {
+                    Ok(()) => {}
+                    Err(TrySendError::Full(_)) => {
+                        c.dropped.fetch_add(1, Ordering::Relaxed);
+                        self.dropped_total.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Err(TrySendError::Disconnected(_)) => return false,
+                }
+            }
+            true
+        });
+    }
+
+    /// Broadcasts every [`FRAME_INTERVAL`], on a thread of its own, for good.
+    pub fn spawn_broadcaster(self: &Arc<Self>) -> std::io::Result<()> {
+        let hub = self.clone();
+        std::thread::Builder::new()
+            .name("view-broadcast".into())
+            .spawn(move || {
+                loop {
+                    std::thread::sleep(FRAME_INTERVAL);
+                    hub.broadcast();
+                }
+            })?;
+        Ok(())
+    }
+}

@@ -1,0 +1,247 @@
+//! `gpsdr view` as a browser meets it: the page, a 404, the event stream over a plain TCP
+//! socket, from a replay of the repository's RAV4 drive, from poses published on a
+//! private bus by another process (`gpsdr pub-test`), and from the live demo pipeline.
+//! Every server listens on a free port of its own (`--listen 127.0.0.1:0`) and reads
+//! its own bus.
+
+mod view_support;
+
+use std::net::TcpListener;
+use std::process::Command;
+
+use gpsdr_test_support::{Proc, TestBus, data};
+use serde_json::Value;
+use view_support::{Events, get, get_as, served_addr};
+
+const GPSDR: &str = env!("CARGO_BIN_EXE_gpsdr");
+const CLASSES: [&str; 6] = [
+    "stop",
+    "straight",
+    "turn",
+    "transition",
+    "gps blocked",
+    "gps low speed",
+];
+const MODES: [&str; 4] = ["initialising", "gps+dr", "dead reckoning", "gps only"];
+
+fn view(bus: &TestBus, name: &str, args: &[&str]) -> Proc {
+    let mut c = bus.cmd(GPSDR);
+    c.args(["view", "--listen", "127.0.0.1:0"]).args(args);
+    Proc::spawn(name, &mut c)
+}
+
+fn poses(events: &[(String, Value)]) -> Vec<&Value> {
+    events
+        .iter()
+        .filter(|(n, _)| n == "pose")
+        .map(|(_, v)| v)
+        .collect()
+}
+
+/// Each pose's count is above the one before: the stream moves on.
+fn assert_rising(poses: &[&Value]) {
+    for w in poses.windows(2) {
+        assert!(
+            w[1]["n"].as_u64() > w[0]["n"].as_u64(),
+            "pose count does not rise: {} then {}",
+            w[0],
+            w[1]
+        );
+    }
+}
+
+fn assert_names(p: &Value) {
+    let class = p["class"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no class: {p}"));
+    let mode = p["mode"].as_str().unwrap_or_else(|| panic!("no mode: {p}"));
+    assert!(CLASSES.contains(&class), "class {class:?}");
+    assert!(MODES.contains(&mode), "mode {mode:?}");
+}
+
+#[test]
+fn view_serves_its_page_and_404_for_anything_else() {
+    let bus = TestBus::new("viewpage");
+    let v = view(&bus, "gpsdr view", &[]);
+    let addr = served_addr(&v);
+
+    let page = get(addr, "/");
+    assert_eq!(page.status, 200);
+    assert_eq!(
+        page.header("content-type"),
+        Some("text/html; charset=utf-8")
+    );
+    let csp = page.header("content-security-policy").unwrap();
+    assert!(csp.contains("default-src 'self'"), "{csp}");
+    for part in [
+        "<canvas id=\"track\"",
+        "<canvas id=\"timeline\"",
+        "id=\"pose-count\"",
+        "id=\"class\"",
+        "id=\"mode\"",
+        "src=\"/view.js\"",
+        "href=\"/view.css\"",
+    ] {
+        assert!(page.body.contains(part), "the page lacks {part}");
+    }
+    // No resource from elsewhere.
+    assert!(!page.body.contains("http://") && !page.body.contains("https://"));
+    let js = get(addr, "/view.js");
+    assert_eq!(js.status, 200);
+    assert!(js.body.contains("new EventSource(\"/events\")"));
+    assert_eq!(get(addr, "/view.css").status, 200);
+
+    for path in [
+        "/nope",
+        "/index.html",
+        "/../Cargo.toml",
+        "/view.js/x",
+        "/events/",
+    ] {
+        assert_eq!(get(addr, path).status, 404, "{path}");
+    }
+    // A page elsewhere reaching 127.0.0.1 through its own DNS name is refused.
+    assert_eq!(get_as(addr, "/", Some("evil.example:80")).status, 403);
+    v.terminate("gpsdr view: stopping");
+}
+
+#[test]
+fn view_replay_streams_every_pose_of_the_drive_decimated() {
+    let drive = data("rav4/drive");
+    // The same drive through `gpsdr replay`: one CSV row per pose after the header.
+    let out = Command::new(GPSDR)
+        .arg("replay")
+        .arg(&drive)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let replayed = String::from_utf8_lossy(&out.stdout).lines().count() as u64 - 1;
+
+    let bus = TestBus::new("viewreplay");
+    let drive_s = drive.to_string_lossy().into_owned();
+    let v = view(&bus, "gpsdr view", &["--replay", &drive_s, "--speed", "10"]);
+    let addr = served_addr(&v);
+    let mut ev = Events::open(addr);
+    assert_eq!(ev.content_type, "text/event-stream");
+    let (first, hello) = ev.next_event();
+    assert_eq!(first, "hello");
+    assert_eq!(hello["source"]["kind"], "drive folder");
+
+    let events = ev.until("end", 100_000);
+    let end = &events.last().unwrap().1;
+    let poses = poses(&events);
+    // 60 s of drive at 10 times real time, at most 10 frames a second: some 60 frames,
+    // far fewer than the drive's poses (one per gyro sample).
+    assert!(poses.len() >= 10, "only {} pose events", poses.len());
+    assert!((poses.len() as u64) < replayed / 4);
+    assert_rising(&poses);
+    for p in &poses {
+        assert_names(p);
+    }
+    // The last frame is the drive's last pose, and the count is `gpsdr replay`'s.
+    assert_eq!(end["poses"].as_u64(), Some(replayed));
+    assert_eq!(poses.last().unwrap()["n"].as_u64(), Some(replayed));
+
+    // Positions in the local frame: the drive moves some hundreds of metres north.
+    let last = poses.last().unwrap();
+    assert!(
+        last["lat_deg"].is_f64() && last["lon_deg"].is_f64(),
+        "{last}"
+    );
+    let north = last["north_m"].as_f64().unwrap();
+    assert!(north > 200.0, "north {north} m");
+    assert!(last["ellipse"]["major_1sigma_m"].as_f64().unwrap() > 0.0);
+    assert!(last["calibration"]["gyro_scale"].is_f64());
+    // The motion changed on the way (not one class all along).
+    let mut classes: Vec<&str> = poses.iter().map(|p| p["class"].as_str().unwrap()).collect();
+    classes.dedup();
+    assert!(classes.len() > 1, "{classes:?}");
+
+    // A browser that comes late gets the track so far.
+    drop(ev);
+    let mut late = Events::open(addr);
+    let (name, hello) = late.next_event();
+    assert_eq!(name, "hello");
+    assert_eq!(hello["points"].as_array().unwrap().len(), poses.len());
+    assert_eq!(late.next_event().0, "end");
+    drop(late);
+    // Closed streams end only themselves.
+    assert_eq!(get(addr, "/").status, 200);
+    v.terminate("gpsdr view: stopping");
+}
+
+/// The `k`th pose of `gpsdr pub-test` (tools/cli/src/cmd/pub_test.rs), from its latitude.
+fn test_pose_index(p: &Value) -> u64 {
+    let k = (p["lat_deg"].as_f64().unwrap() - 48.137) / 1e-5;
+    assert!((k - k.round()).abs() < 1e-3, "{p}");
+    k.round() as u64
+}
+
+#[test]
+fn view_shows_the_poses_published_on_its_bus() {
+    let bus = TestBus::new("viewbus");
+    let v = view(&bus, "gpsdr view", &[]);
+    let addr = served_addr(&v);
+    let mut ev = Events::open(addr);
+    assert_eq!(ev.next_event().0, "hello");
+
+    let count = 100;
+    let out = bus
+        .cmd(GPSDR)
+        .args(["pub-test", "--count", &count.to_string()])
+        .args(["--interval-ms", "20", "--wait-subscribers", "1"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    let mut got = Vec::new();
+    while got
+        .last()
+        .is_none_or(|p: &Value| test_pose_index(p) + 1 < count)
+    {
+        let (name, p) = ev.next_event();
+        assert_eq!(name, "pose", "{p}");
+        got.push(p);
+    }
+    let got: Vec<&Value> = got.iter().collect();
+    assert!(got.len() >= 2, "{} pose events", got.len());
+    assert_rising(&got);
+    for p in &got {
+        // The fields of pose k as pub-test made them, through the page's format.
+        let k = test_pose_index(p);
+        assert!(p["n"].as_u64().unwrap() <= k + 1);
+        assert_eq!(p["class"], CLASSES[(k % 6) as usize]);
+        assert_eq!(p["mode"], MODES[(k % 4) as usize]);
+        assert_eq!(p["ellipse"]["major_1sigma_m"], 3.0);
+        assert_eq!(p["age_s"]["gps"], 0.25);
+        let reversing = p["flags"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|f| f == "reversing");
+        assert_eq!(reversing, k % 2 == 1, "{p}");
+    }
+    drop(ev);
+    v.terminate("gpsdr view: stopping");
+}
+
+#[test]
+fn view_names_the_port_in_use() {
+    let taken = TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port();
+    let out = Command::new(GPSDR)
+        .args(["view", "--listen", &format!("127.0.0.1:{port}")])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!("port {port} is in use")),
+        "stderr: {err}"
+    );
+    assert!(out.stdout.is_empty());
+}

@@ -245,3 +245,54 @@ fn view_names_the_port_in_use() {
     );
     assert!(out.stdout.is_empty());
 }
+
+#[test]
+fn demo_view_shows_the_live_pipeline_with_the_daemons_status() {
+    // The live demo: gpsdr-can, gpsdr-gps and gpsdrd as separate processes on the demo's
+    // private bus, the RAV4 drive at 8 times real time, and the view of that bus.
+    let out = gpsdr_test_support::scratch("view-demo");
+    let mut c = Command::new(GPSDR);
+    c.args([
+        "demo",
+        "--view",
+        "--listen",
+        "127.0.0.1:0",
+        "--speed",
+        "8",
+        "--out",
+    ])
+    .arg(&out)
+    .env(
+        "CARGO",
+        std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()),
+    )
+    .stdout(std::process::Stdio::null());
+    let demo = Proc::spawn("gpsdr demo --view", &mut c);
+    let addr = served_addr(&demo);
+    let mut ev = Events::open(addr);
+    assert_eq!(ev.next_event().0, "hello");
+
+    let (mut got, mut status) = (Vec::new(), None);
+    while got.len() < 20 || status.is_none() {
+        match ev.next_event() {
+            (n, p) if n == "pose" => got.push(p),
+            (n, s) if n == "status" => status = Some(s),
+            _ => {}
+        }
+    }
+    let got: Vec<&Value> = got.iter().collect();
+    assert_rising(&got);
+    for p in &got {
+        assert_names(p);
+        // gpsdrd knows its inputs: the ages are there.
+        assert!(p["age_s"]["gyro"].is_f64(), "{p}");
+    }
+    let status = status.unwrap();
+    assert_eq!(status["version"], 2, "gpsdrd publishes status v2: {status}");
+    assert!(status["sensors"]["gyro"]["received"].as_u64().unwrap() > 0);
+    assert!(status["noise"]["gyro_rate_hz"].is_f64(), "{status}");
+    drop(ev);
+    demo.wait_log("the page stays at");
+    demo.terminate("gpsdr view: stopping");
+    let _ = std::fs::remove_dir_all(&out);
+}

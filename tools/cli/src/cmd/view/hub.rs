@@ -226,3 +226,96 @@ impl Hub {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gpsdr_ipc_types::pose::pose_valid;
+
+    fn pose(k: u64) -> PoseV1 {
+        PoseV1 {
+            valid_mask: pose_valid::POSITION,
+            lat_deg: 48.0 + k as f64 * 1e-5,
+            lon_deg: 11.0,
+            ..PoseV1::default()
+        }
+    }
+
+    fn names(sub: &Subscription) -> Vec<String> {
+        sub.rx
+            .try_iter()
+            .map(|f| f.lines().next().unwrap_or_default().to_owned())
+            .collect()
+    }
+
+    #[test]
+    fn many_poses_between_broadcasts_become_one_frame_with_the_newest() {
+        let hub = Hub::new(json!({}));
+        let sub = hub.subscribe().unwrap();
+        for k in 0..1000 {
+            hub.offer_pose(&pose(k));
+        }
+        hub.broadcast();
+        hub.broadcast(); // nothing new: no frame
+        let frames: Vec<Frame> = sub.rx.try_iter().collect();
+        assert_eq!(frames.len(), 2, "hello and one pose");
+        assert!(frames[1].starts_with("event: pose\n"));
+        assert!(frames[1].contains("\"n\":1000,"), "{}", frames[1]);
+    }
+
+    #[test]
+    fn a_stalled_browser_loses_frames_counted_and_the_others_get_all() {
+        let hub = Hub::new(json!({}));
+        let stalled = hub.subscribe().unwrap();
+        let reading = hub.subscribe().unwrap();
+        let rounds = 100;
+        let mut got = names(&reading).len();
+        for k in 0..rounds {
+            hub.offer_pose(&pose(k));
+            hub.broadcast(); // returns at once although `stalled` never reads
+            got += names(&reading).len();
+        }
+        assert_eq!(got, 1 + rounds as usize);
+        // The stalled one holds its queue full; every later frame was dropped and counted.
+        let held = names(&stalled);
+        assert_eq!(held.len(), QUEUE_FRAMES + 3);
+        let dropped = stalled.dropped.load(Ordering::Relaxed);
+        assert_eq!(dropped as usize, 1 + rounds as usize - held.len());
+        assert_eq!(hub.dropped_total(), dropped);
+        assert_eq!(reading.dropped.load(Ordering::Relaxed), 0);
+    }
+
+    #[test]
+    fn a_late_browser_gets_the_track_and_the_last_status_and_a_gone_one_frees_its_place() {
+        let hub = Hub::new(json!({"kind": "test"}));
+        for k in 0..5 {
+            hub.offer_pose(&pose(k));
+            hub.broadcast();
+        }
+        hub.offer_status_v1(&StatusV1::default());
+        hub.broadcast();
+        let late = hub.subscribe().unwrap();
+        let frames: Vec<Frame> = late.rx.try_iter().collect();
+        assert_eq!(frames.len(), 2);
+        let hello: Value = serde_json::from_str(
+            frames[0]
+                .lines()
+                .nth(1)
+                .unwrap()
+                .trim_start_matches("data: "),
+        )
+        .unwrap();
+        assert_eq!(hello["points"].as_array().unwrap().len(), 5);
+        assert_eq!(hello["source"]["kind"], "test");
+        assert!(frames[1].starts_with("event: status\n"));
+
+        let mut subs: Vec<Subscription> =
+            (1..MAX_CLIENTS).map(|_| hub.subscribe().unwrap()).collect();
+        assert!(hub.subscribe().is_none(), "more than MAX_CLIENTS");
+        subs.pop();
+        assert!(
+            hub.subscribe().is_some(),
+            "a closed stream's place is free again"
+        );
+    }
+}

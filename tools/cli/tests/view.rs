@@ -296,3 +296,67 @@ fn demo_view_shows_the_live_pipeline_with_the_daemons_status() {
     demo.terminate("gpsdr view: stopping");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The page's pose count, class and mode as a person reads them (`null` until the
+/// page has loaded).
+const SHOWN: &str = "(() => { const e = (id) => document.getElementById(id); \
+    if (!e('pose-count')) return null; \
+    return { n: Number(e('pose-count').textContent), cls: e('class').textContent, \
+    mode: e('mode').textContent }; })()";
+
+/// Pixels the track canvas has drawn (not transparent).
+const TRACK_PIXELS: &str = "(() => { const c = document.getElementById('track'); \
+    if (!c) return 0; const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; \
+    let k = 0; for (let i = 3; i < d.length; i += 4) if (d[i] !== 0) k++; return k; })()";
+
+#[test]
+fn view_page_in_headless_chromium_shows_the_pose_count_rising_with_class_and_mode() {
+    let exe = view_support::devtools::chromium();
+    if !gpsdr_test_support::runs_or_skips(
+        exe.is_some(),
+        "CHROMIUM-SKIP:",
+        "view_page_in_headless_chromium",
+        "no /usr/bin/chromium (tests/run installs Debian's chromium as root)",
+    ) {
+        return;
+    }
+    let bus = TestBus::new("viewchromium");
+    let drive = data("rav4/drive").to_string_lossy().into_owned();
+    // 60 s of drive in 15 s, GPS cut from 20 s to 50 s (the screenshot shows dead
+    // reckoning); the replay starts when the page opens its stream, so the two moments
+    // below fall inside it.
+    let v = view(
+        &bus,
+        "gpsdr view",
+        &["--replay", &drive, "--speed", "4", "--outage", "20:50"],
+    );
+    let addr = served_addr(&v);
+    let mut b = view_support::devtools::Browser::start(&exe.unwrap(), &bus.dir.join("chromium"));
+    let page = b.open(&format!("http://{addr}/"));
+
+    let first = b.eval_until(&page, SHOWN, |s| s["n"].as_u64().is_some_and(|n| n > 0));
+    let second = b.eval_until(&page, SHOWN, |s| s["n"].as_u64() > first["n"].as_u64());
+    for s in [&first, &second] {
+        let (cls, mode) = (s["cls"].as_str().unwrap(), s["mode"].as_str().unwrap());
+        assert!(CLASSES.contains(&cls), "the page shows class {cls:?}");
+        assert!(MODES.contains(&mode), "the page shows mode {mode:?}");
+    }
+    let drawn = b.eval_until(&page, TRACK_PIXELS, |k| k.as_u64().is_some_and(|k| k > 500));
+    eprintln!("chromium: page showed {first} then {second}; track canvas {drawn} pixels drawn");
+
+    // The whole drive on the page, then the picture.
+    b.eval_until(&page, "document.getElementById('link').textContent", |t| {
+        t.as_str().is_some_and(|t| t.starts_with("replay done"))
+    });
+    let png = b.screenshot(&page);
+    assert!(
+        png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000,
+        "{} bytes",
+        png.len()
+    );
+    let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("view-chromium.png");
+    std::fs::write(&shot, &png).unwrap();
+    eprintln!("chromium: screenshot {}", shot.display());
+    drop(b);
+    v.terminate("gpsdr view: stopping");
+}

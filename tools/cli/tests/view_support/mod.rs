@@ -1,5 +1,8 @@
 //! A plain HTTP/1.1 client over a TCP socket for the `gpsdr view` tests: one GET, and
 //! a server-sent-events reader. No HTTP library: the test sees the bytes the server sends.
+//! And headless Chromium through the DevTools protocol ([`devtools`]).
+
+pub mod devtools;
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};

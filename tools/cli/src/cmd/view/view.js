@@ -25,6 +25,7 @@ function connect() {
     const d = JSON.parse(e.data);
     state.points = d.points;
     const s = d.source;
+    if (s.kind === "drive folder") text("status-note", "no status message: a drive folder has no daemon (its ages are unknown)");
     text("source", s.kind === "bus" ? "bus: " + s.pose
       : s.kind + ": " + s.dir + " at " + (s.speed > 0 ? s.speed + "× real time" : "full speed"));
     state.dirty = true;
@@ -81,7 +82,7 @@ function drawTrack() {
     minE = Math.min(minE, p.east_m - a); maxE = Math.max(maxE, p.east_m + a);
     minN = Math.min(minN, p.north_m - a); maxN = Math.max(maxN, p.north_m + a);
   }
-  const pad = 30 * r;
+  const pad = 50 * r;
   const span = Math.max(maxE - minE, maxN - minN, 20);
   const scale = Math.min((c.width - 2 * pad) / Math.max(maxE - minE, 1e-9),
     (c.height - 2 * pad) / Math.max(maxN - minN, 1e-9), (Math.min(c.width, c.height) - 2 * pad) / span);
@@ -99,7 +100,7 @@ function drawTrack() {
     if (ell) {
       g.fillStyle = "rgba(214, 39, 40, 0.15)"; g.strokeStyle = "rgba(214, 39, 40, 0.8)"; g.lineWidth = 1 * r;
       g.beginPath();
-      g.ellipse(x, y, Math.max(ell.major_1sigma_m * scale, 1), Math.max(ell.minor_1sigma_m * scale, 1),
+      g.ellipse(x, y, Math.max(ell.major_1sigma_m * scale, 3 * r), Math.max(ell.minor_1sigma_m * scale, 3 * r),
         (ell.major_azimuth_deg - 90) * Math.PI / 180, 0, 2 * Math.PI);
       g.fill(); g.stroke();
     }
@@ -159,7 +160,8 @@ function sensorRow(name, p, s) {
   const flags = p ? p.flags : [];
   const silent = flags.includes(name + "_silent");
   cells[0].textContent = fix(age, 2, " s");
-  cells[1].textContent = !p ? "–" : silent ? "silent" : (name === "gyro" && flags.includes("gyro_gap")) ? "gap" : "ok";
+  const gap = name === "gyro" && flags.includes("gyro_gap");
+  cells[1].textContent = !p ? "–" : silent ? "silent" : gap ? "gap" : age === null ? "unknown" : "ok";
   cells[1].className = silent ? "bad" : "";
   const k = s ? s.sensors[name] : null;
   const ks = k ? [k.received, k.rejected, k.gaps, k.deadlines_missed] : ["–", "–", "–", "–"];

@@ -119,7 +119,18 @@ fn view_replay_streams_every_pose_of_the_drive_decimated() {
 
     let bus = TestBus::new("viewreplay");
     let drive_s = drive.to_string_lossy().into_owned();
-    let v = view(&bus, "gpsdr view", &["--replay", &drive_s, "--speed", "10"]);
+    // A road from the drive's first fix 0.009 deg (some 1,000 m) north, and a point.
+    let roads = bus.write(
+        "roads.geojson",
+        r#"{"type": "FeatureCollection", "features": [
+            {"type": "Feature", "properties": {"name": "Sunset Blvd"}, "geometry":
+                {"type": "LineString", "coordinates": [[-122.472305, 37.720998333], [-122.472305, 37.729998333]]}},
+            {"type": "Feature", "geometry": {"type": "Point", "coordinates": [-122.47, 37.72]}}
+        ]}"#,
+    );
+    let roads = roads.to_string_lossy().into_owned();
+    let args = ["--replay", &drive_s, "--speed", "10", "--roads", &roads];
+    let v = view(&bus, "gpsdr view", &args);
     let addr = served_addr(&v);
     let mut ev = Events::open(addr);
     assert_eq!(ev.content_type, "text/event-stream");
@@ -142,6 +153,21 @@ fn view_replay_streams_every_pose_of_the_drive_decimated() {
     assert_eq!(end["poses"].as_u64(), Some(replayed));
     assert_eq!(poses.last().unwrap()["n"].as_u64(), Some(replayed));
 
+    // The road in the track's frame: from the origin (the first fix) to 1,000 m north.
+    let (_, road) = events
+        .iter()
+        .find(|(n, _)| n == "roads")
+        .expect("a roads event");
+    assert_eq!(road["skipped"], 1);
+    let line = road["lines"][0].as_array().unwrap();
+    assert_eq!(line.len(), 2);
+    let at = |i: usize, j: usize| line[i][j].as_f64().unwrap();
+    assert!(at(0, 0).abs() < 1.0 && at(0, 1).abs() < 1.0, "{line:?}");
+    assert!(
+        at(1, 0).abs() < 1.0 && (at(1, 1) - 998.9).abs() < 2.0,
+        "{line:?}"
+    );
+
     // Positions in the local frame: the drive moves some hundreds of metres north.
     let last = poses.last().unwrap();
     assert!(
@@ -163,6 +189,7 @@ fn view_replay_streams_every_pose_of_the_drive_decimated() {
     let (name, hello) = late.next_event();
     assert_eq!(name, "hello");
     assert_eq!(hello["points"].as_array().unwrap().len(), poses.len());
+    assert_eq!(late.next_event().0, "roads");
     assert_eq!(late.next_event().0, "end");
     drop(late);
     // Closed streams end only themselves.
@@ -227,6 +254,25 @@ fn view_shows_the_poses_published_on_its_bus() {
     }
     drop(ev);
     v.terminate("gpsdr view: stopping");
+}
+
+#[test]
+fn view_refuses_a_roads_file_that_is_not_geojson_lines_and_names_it() {
+    let bus = TestBus::new("viewroads");
+    let bad = bus.write(
+        "bad.geojson",
+        r#"{"type": "LineString", "coordinates": [[37.7, 122.4]]}"#,
+    );
+    let out = bus
+        .cmd(GPSDR)
+        .args(["view", "--listen", "127.0.0.1:0", "--roads"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.geojson: not GeoJSON road lines"), "{err}");
+    assert!(err.contains("in degrees"), "{err}");
 }
 
 #[test]
@@ -325,10 +371,18 @@ fn view_page_in_headless_chromium_shows_the_pose_count_rising_with_class_and_mod
     // 60 s of drive in 15 s, GPS cut from 20 s to 50 s (the screenshot shows dead
     // reckoning); the replay starts when the page opens its stream, so the two moments
     // below fall inside it.
+    let roads = bus.write(
+        "roads.geojson",
+        r#"{"type": "MultiLineString", "coordinates": [
+            [[-122.47231, 37.72090], [-122.47187, 37.73040]],
+            [[-122.4745, 37.7255], [-122.4695, 37.7255]]]}"#,
+    );
+    let roads = roads.to_string_lossy().into_owned();
+    let args = ["--replay", &drive, "--speed", "4", "--outage", "20:50"];
     let v = view(
         &bus,
         "gpsdr view",
-        &["--replay", &drive, "--speed", "4", "--outage", "20:50"],
+        &[&args[..], &["--roads", &roads]].concat(),
     );
     let addr = served_addr(&v);
     let mut b = view_support::devtools::Browser::start(&exe.unwrap(), &bus.dir.join("chromium"));

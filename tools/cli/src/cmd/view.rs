@@ -6,6 +6,7 @@ mod event;
 mod http;
 mod hub;
 mod replay_source;
+mod roads;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -24,7 +25,8 @@ pub use hub::Hub;
 
 const AFTER_HELP: &str = "\
 The page shows the track on a local canvas (east and north metres from the first pose,
-with a scale bar; no map tiles), the uncertainty ellipse and the heading, the motion class
+with a scale bar; no map tiles; --roads draws a GeoJSON file's road lines under it),
+the uncertainty ellipse and the heading, the motion class
 and the fusion mode against time, each sensor's age and health flags, and the calibration
 (gyro bias and scale, odometer scale, and the noise learnt when gpsdrd publishes
 gpsdr/fusion/status/v2). It is updated at most 10 times a second; a browser that falls
@@ -59,6 +61,9 @@ pub struct ViewArgs {
     /// drive folders only) [default: the folder's scenario.toml outages, if any]
     #[arg(long = "outage", value_name = "START:END", requires = "replay")]
     pub outages: Vec<Outage>,
+    /// Draw the LineStrings of this GeoJSON file (longitude, latitude) under the track
+    #[arg(long, value_name = "FILE.geojson")]
+    pub roads: Option<PathBuf>,
 }
 
 /// A running view server.
@@ -68,7 +73,11 @@ pub struct View {
 }
 
 /// Binds `listen`, starts the HTTP server and the broadcaster, and prints the URL.
-pub fn start(listen: SocketAddr, source: serde_json::Value) -> anyhow::Result<View> {
+pub fn start(
+    listen: SocketAddr,
+    source: serde_json::Value,
+    roads: Option<roads::Roads>,
+) -> anyhow::Result<View> {
     // iceoryx2 installs its SIGINT/SIGTERM handler on the first WaitSet wait; installed
     // now, a signal while the bus or the replay is still opening ends the view as one
     // later does (as gpsdrd does at its start).
@@ -80,7 +89,7 @@ pub fn start(listen: SocketAddr, source: serde_json::Value) -> anyhow::Result<Vi
         libc::signal(libc::SIGPIPE, libc::SIG_IGN);
     }
     let listener = http::bind(listen)?;
-    let hub = Hub::new(source);
+    let hub = Hub::new(source, roads);
     let addr = http::spawn(listener, hub.clone())?;
     hub.spawn_broadcaster()
         .context("starting the broadcast thread")?;
@@ -131,7 +140,7 @@ pub struct BusView {
 
 impl BusView {
     pub fn start(listen: SocketAddr, bus: &BusConfig) -> anyhow::Result<BusView> {
-        let view = start(listen, bus_source::describe())?;
+        let view = start(listen, bus_source::describe(), None)?;
         let stop = Arc::new(AtomicBool::new(false));
         let reader = bus_source::spawn(bus.clone(), view.hub.clone(), stop.clone())?;
         Ok(BusView {
@@ -177,8 +186,18 @@ pub fn stopping(hub: &Hub) {
 }
 
 pub fn run(bus: &BusConfig, a: &ViewArgs) -> anyhow::Result<()> {
+    let roads = a.roads.as_deref().map(roads::load).transpose()?;
+    if let (Some(r), Some(p)) = (&roads, &a.roads) {
+        eprintln!(
+            "gpsdr view: {}: {} road lines, {} points ({} other geometries not drawn)",
+            p.display(),
+            r.lines.len(),
+            r.points(),
+            r.skipped
+        );
+    }
     let Some(dir) = a.replay.clone() else {
-        let view = start(a.listen, bus_source::describe())?;
+        let view = start(a.listen, bus_source::describe(), roads)?;
         bus_source::run(bus, &view.hub, &AtomicBool::new(false))?;
         stopping(&view.hub);
         return Ok(());
@@ -192,7 +211,7 @@ pub fn run(bus: &BusConfig, a: &ViewArgs) -> anyhow::Result<()> {
         outages: a.outages.clone(),
     };
     source.check()?;
-    let view = start(a.listen, source.describe())?;
+    let view = start(a.listen, source.describe(), roads)?;
     eprintln!(
         "gpsdr view: the replay of {} starts when a browser opens {}",
         source.dir.display(),

@@ -62,6 +62,11 @@ impl Origin {
         (t_ns - t0) as f64 * 1e-9
     }
 
+    /// The first position, once a pose had one.
+    pub fn position(&self) -> Option<Geodetic> {
+        self.pos
+    }
+
     fn east_north(&mut self, p: Geodetic) -> (f64, f64) {
         let o = *self.pos.get_or_insert(p);
         let d = enu_offset(o, p);

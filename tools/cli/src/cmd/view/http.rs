@@ -112,6 +112,9 @@ fn handle(rq: Request, hub: &Arc<Hub>, addr: SocketAddr) {
         return respond(rq, 405, "text/plain", "only GET\n");
     }
     let path = rq.url().split('?').next().unwrap_or_default().to_owned();
+    if path == "/events" && *rq.method() != Method::Get {
+        return respond(rq, 405, "text/plain", "only GET\n");
+    }
     match path.as_str() {
         "/" => respond(rq, 200, "text/html; charset=utf-8", PAGE),
         "/view.js" => respond(rq, 200, "text/javascript; charset=utf-8", SCRIPT),
@@ -141,7 +144,7 @@ fn stream(rq: Request, sub: Subscription) {
 fn write_stream(w: &mut dyn Write, sub: &Subscription) -> io::Result<()> {
     let mut head =
         String::from("HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nConnection: close\r\n");
-    for (k, v) in super::http::SECURITY {
+    for (k, v) in SECURITY {
         head.push_str(&format!("{k}: {v}\r\n"));
     }
     head.push_str("\r\n");

@@ -13,6 +13,7 @@ use gpsdr_ipc_types::{PoseV1, StatusV1, StatusV2};
 use serde_json::{Value, json};
 
 use super::event::{self, Origin, TrackPoint};
+use super::roads::{self, Roads};
 
 /// The fastest a browser is updated: 10 frames a second.
 pub const FRAME_INTERVAL: Duration = Duration::from_millis(100);
@@ -51,6 +52,9 @@ struct Fanout {
     history: VecDeque<TrackPoint>,
     status: Option<Frame>,
     ended: Option<Frame>,
+    /// The road lines, until the first position gives them a frame (`roads_frame`).
+    roads: Option<Roads>,
+    roads_frame: Option<Frame>,
     clients: Vec<Client>,
     last_sent: u64,
 }
@@ -83,8 +87,9 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 }
 
 impl Hub {
-    /// `source` says where the poses come from (shown on the page).
-    pub fn new(source: Value) -> Arc<Hub> {
+    /// `source` says where the poses come from (shown on the page); `roads` are drawn
+    /// under the track once a pose had a position.
+    pub fn new(source: Value, roads: Option<Roads>) -> Arc<Hub> {
         Arc::new(Hub {
             source,
             slot: Mutex::new(Slot::default()),
@@ -93,6 +98,8 @@ impl Hub {
                 history: VecDeque::new(),
                 status: None,
                 ended: None,
+                roads,
+                roads_frame: None,
                 clients: Vec::new(),
                 last_sent: 0,
             }),
@@ -144,16 +151,16 @@ impl Hub {
         if f.clients.len() >= MAX_CLIENTS {
             return None;
         }
-        let (tx, rx) = sync_channel(QUEUE_FRAMES + 3);
+        let (tx, rx) = sync_channel(QUEUE_FRAMES + 4);
         let hello = json!({
             "source": self.source,
             "frame_interval_ms": FRAME_INTERVAL.as_millis() as u64,
             "queue_frames": QUEUE_FRAMES,
             "points": f.history.iter().collect::<Vec<_>>(),
         });
-        // Room for these three is reserved above the queue's size: they always fit.
+        // Room for these four is reserved above the queue's size: they always fit.
         let _ = tx.try_send(frame("hello", &hello));
-        for fr in [&f.status, &f.ended].into_iter().flatten() {
+        for fr in [&f.roads_frame, &f.status, &f.ended].into_iter().flatten() {
             let _ = tx.try_send(fr.clone());
         }
         let dropped = Arc::new(AtomicU64::new(0));
@@ -188,6 +195,13 @@ impl Hub {
             }
             f.history.push_back(point);
             frames.push(frame("pose", &ev));
+        }
+        if let Some(origin) = f.origin.position()
+            && let Some(r) = f.roads.take()
+        {
+            let fr = frame("roads", &roads::event(&r, origin));
+            f.roads_frame = Some(fr.clone());
+            frames.push(fr);
         }
         if let Some(e) = ended {
             let fr = frame("end", &e);
@@ -250,7 +264,7 @@ mod tests {
 
     #[test]
     fn many_poses_between_broadcasts_become_one_frame_with_the_newest() {
-        let hub = Hub::new(json!({}));
+        let hub = Hub::new(json!({}), None);
         let sub = hub.subscribe().unwrap();
         for k in 0..1000 {
             hub.offer_pose(&pose(k));
@@ -265,7 +279,7 @@ mod tests {
 
     #[test]
     fn a_stalled_browser_loses_frames_counted_and_the_others_get_all() {
-        let hub = Hub::new(json!({}));
+        let hub = Hub::new(json!({}), None);
         let stalled = hub.subscribe().unwrap();
         let reading = hub.subscribe().unwrap();
         let rounds = 100;
@@ -278,7 +292,7 @@ mod tests {
         assert_eq!(got, 1 + rounds as usize);
         // The stalled one holds its queue full; every later frame was dropped and counted.
         let held = names(&stalled);
-        assert_eq!(held.len(), QUEUE_FRAMES + 3);
+        assert_eq!(held.len(), QUEUE_FRAMES + 4);
         let dropped = stalled.dropped.load(Ordering::Relaxed);
         assert_eq!(dropped as usize, 1 + rounds as usize - held.len());
         assert_eq!(hub.dropped_total(), dropped);
@@ -287,7 +301,7 @@ mod tests {
 
     #[test]
     fn a_late_browser_gets_the_track_and_the_last_status_and_a_gone_one_frees_its_place() {
-        let hub = Hub::new(json!({"kind": "test"}));
+        let hub = Hub::new(json!({"kind": "test"}), None);
         for k in 0..5 {
             hub.offer_pose(&pose(k));
             hub.broadcast();

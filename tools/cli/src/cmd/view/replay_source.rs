@@ -9,8 +9,9 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use gpsdr_daemon::convert::{InputAges, pose_message};
 use gpsdr_daemon::record::Recording;
+use gpsdr_decode::drive_folder::DriveFolder;
 use gpsdr_ipc_types::{GyroSampleV1, PoseV1};
-use gpsdr_replay::{Outage, replay};
+use gpsdr_replay::{Outage, ReplayOptions, replay};
 use serde_json::{Value, json};
 
 use super::hub::Hub;
@@ -59,19 +60,25 @@ impl ReplaySource {
         })
     }
 
-    /// Checks what can be checked before serving: the folder is one of the two kinds.
+    /// Checks what can be checked before serving (the replay starts only with the first
+    /// browser): the folder opens as one of the two kinds.
     pub fn check(&self) -> anyhow::Result<()> {
         let d = &self.dir;
         if !d.is_dir() {
             anyhow::bail!("{}: not a folder", d.display());
         }
-        if self.is_recording() && !self.outages.is_empty() {
+        if !self.is_recording() {
+            DriveFolder::open(d).with_context(|| format!("opening {}", d.display()))?;
+            return Ok(());
+        }
+        if !self.outages.is_empty() {
             anyhow::bail!(
                 "{} is a gpsdrd recording: it replays what the daemon's core was fed, so \
                  --outage does not apply",
                 d.display()
             );
         }
+        Recording::open(d).with_context(|| format!("opening {}", d.display()))?;
         Ok(())
     }
 
@@ -94,7 +101,8 @@ impl ReplaySource {
         let poses = if self.is_recording() {
             play_recording(&self.dir, &mut offer)?
         } else {
-            let opts = options(ModeArg::MotionAided, &self.outages, None, 0.4203);
+            let mpp = ReplayOptions::default().metres_per_pulse;
+            let opts = options(ModeArg::MotionAided, &self.outages, None, mpp);
             // The drive folder has no daemon: no input ages, no silent-sensor flags.
             let (gyro, ages) = (GyroSampleV1::default(), InputAges::default());
             replay(&self.dir, &opts, |p| offer(&pose_message(p, &gyro, &ages)))

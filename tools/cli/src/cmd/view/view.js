@@ -11,7 +11,7 @@ const CLASS_COLOUR = {
   "gps blocked": "#9467bd", "gps low speed": "#8c564b", "unknown": "#cccccc",
 };
 
-const state = { points: [], pose: null, status: null, frames: 0, dropped: 0, dirty: true };
+const state = { points: [], roads: [], pose: null, status: null, frames: 0, dropped: 0, dirty: true };
 const $ = (id) => document.getElementById(id);
 const fix = (v, d, unit) => (v === null || v === undefined) ? "unknown" : v.toFixed(d) + (unit || "");
 
@@ -38,6 +38,7 @@ function connect() {
     if (state.points.length > MAX_POINTS) state.points.splice(0, state.points.length - MAX_POINTS);
     state.dirty = true;
   });
+  es.addEventListener("roads", (e) => { state.roads = JSON.parse(e.data).lines; state.dirty = true; });
   es.addEventListener("status", (e) => { state.status = JSON.parse(e.data); state.dirty = true; });
   es.addEventListener("client", (e) => { state.dropped = JSON.parse(e.data).dropped_frames; state.dirty = true; });
   es.addEventListener("end", (e) => {
@@ -90,6 +91,13 @@ function drawTrack() {
   const X = (e) => c.width / 2 + (e - cx) * scale;
   const Y = (n) => c.height / 2 - (n - cy) * scale;
 
+  // Roads under the track (the view is fitted to the track, not to them).
+  g.strokeStyle = "#d8d8d8"; g.lineWidth = 4 * r; g.lineJoin = "round"; g.lineCap = "round";
+  for (const l of state.roads) {
+    g.beginPath();
+    l.forEach((q, i) => (i ? g.lineTo(X(q[0]), Y(q[1])) : g.moveTo(X(q[0]), Y(q[1]))));
+    g.stroke();
+  }
   g.lineWidth = 2 * r; g.lineJoin = "round";
   for (let i = 1; i < pts.length; i++) {
     g.strokeStyle = MODE_COLOUR[pts[i][4]] || "#ccc";

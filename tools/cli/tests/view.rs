@@ -414,3 +414,78 @@ fn view_page_in_headless_chromium_shows_the_pose_count_rising_with_class_and_mod
     drop(b);
     v.terminate("gpsdr view: stopping");
 }
+
+/// Issue 29's manual run, not in the test command (it takes half an hour):
+///
+/// ```sh
+/// cargo nextest run -p gpsdr-cli --test view --run-ignored only soak --no-capture
+/// ```
+///
+/// A simulated highway drive played at real time into the page in headless Chromium;
+/// each minute the page's JS heap (after a full collection) and its renderer's resident
+/// memory are sampled: after the first 5 minutes neither grows by more than 10 %.
+/// `GPSDR_VIEW_SOAK_MIN` sets the minutes (30).
+#[test]
+#[ignore = "manual: 30 minutes of real time (docs/VIEW.md)"]
+fn view_soak_the_page_memory_stays_flat_over_a_long_drive() {
+    let minutes: usize = std::env::var("GPSDR_VIEW_SOAK_MIN")
+        .ok()
+        .and_then(|m| m.parse().ok())
+        .unwrap_or(30);
+    let exe = view_support::devtools::chromium().expect("the soak run needs /usr/bin/chromium");
+    let bus = TestBus::new("viewsoak");
+    let drive = bus.dir.join("highway");
+    let sim = Command::new(GPSDR)
+        .args(["sim", "--scenario", "highway", "--seed", "1", "--out"])
+        .arg(&drive)
+        .output()
+        .unwrap();
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let drive = drive.to_string_lossy().into_owned();
+    let v = view(&bus, "gpsdr view", &["--replay", &drive, "--speed", "1"]);
+    let addr = served_addr(&v);
+    let mut b = view_support::devtools::Browser::start(&exe, &bus.dir.join("chromium"));
+    let page = b.open(&format!("http://{addr}/"));
+    b.eval_until(&page, SHOWN, |s| s["n"].as_u64().is_some_and(|n| n > 0));
+    let start = std::time::Instant::now();
+    let mut samples = Vec::new();
+    for minute in 1..=minutes {
+        let due = start + std::time::Duration::from_secs(60 * minute as u64);
+        std::thread::sleep(due.saturating_duration_since(std::time::Instant::now()));
+        let heap = b.js_heap_bytes(&page);
+        let rss = b.renderer_rss_bytes();
+        let shown = b.eval(&page, SHOWN);
+        let frames = b.eval(&page, "document.getElementById('frame-count').textContent");
+        eprintln!(
+            "SOAK minute {minute:2}: JS heap {:.2} MB, renderer RSS {:.1} MB, poses {}, frames {}, {} / {}",
+            heap as f64 / 1e6,
+            rss as f64 / 1e6,
+            shown["n"],
+            frames,
+            shown["cls"],
+            shown["mode"]
+        );
+        samples.push((heap, rss));
+    }
+    if minutes > 5 {
+        let (heap5, rss5) = samples[4];
+        let heap_max = samples[5..].iter().map(|s| s.0).max().unwrap();
+        let rss_max = samples[5..].iter().map(|s| s.1).max().unwrap();
+        eprintln!(
+            "SOAK after minute 5: JS heap at most {:+.1} %, renderer RSS at most {:+.1} %",
+            (heap_max as f64 / heap5 as f64 - 1.0) * 100.0,
+            (rss_max as f64 / rss5 as f64 - 1.0) * 100.0
+        );
+        assert!(heap_max as f64 <= 1.10 * heap5 as f64, "the JS heap grew");
+        assert!(
+            rss_max as f64 <= 1.10 * rss5 as f64,
+            "the renderer's memory grew"
+        );
+    }
+    drop(b);
+    v.terminate("gpsdr view: stopping");
+}

@@ -113,6 +113,66 @@ impl Browser {
         }
     }
 
+    /// The browser's process id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// The resident memory of its renderer processes (the pages), bytes.
+    pub fn renderer_rss_bytes(&self) -> u64 {
+        let procs: Vec<(u32, u32, String)> = std::fs::read_dir("/proc")
+            .unwrap()
+            .flatten()
+            .filter_map(|e| {
+                let pid: u32 = e.file_name().to_str()?.parse().ok()?;
+                let stat = std::fs::read_to_string(e.path().join("stat")).ok()?;
+                // The parent is the second field after the parenthesised name.
+                let ppid = stat
+                    .rsplit_once(')')?
+                    .1
+                    .split_whitespace()
+                    .nth(1)?
+                    .parse()
+                    .ok()?;
+                let cmd = std::fs::read_to_string(e.path().join("cmdline")).ok()?;
+                Some((pid, ppid, cmd))
+            })
+            .collect();
+        let mut family = vec![self.pid()];
+        let mut i = 0;
+        while i < family.len() {
+            let parent = family[i];
+            family.extend(procs.iter().filter(|p| p.1 == parent).map(|p| p.0));
+            i += 1;
+        }
+        procs
+            .iter()
+            .filter(|p| family.contains(&p.0) && p.2.contains("--type=renderer"))
+            .filter_map(|p| {
+                let status = std::fs::read_to_string(format!("/proc/{}/status", p.0)).ok()?;
+                let kb: u64 = status
+                    .lines()
+                    .find(|l| l.starts_with("VmRSS:"))?
+                    .split_whitespace()
+                    .nth(1)?
+                    .parse()
+                    .ok()?;
+                Some(kb * 1024)
+            })
+            .sum()
+    }
+
+    /// The page's JavaScript heap in use after a full garbage collection, bytes.
+    pub fn js_heap_bytes(&mut self, page: &Page) -> u64 {
+        self.call(
+            Some(&page.session),
+            "HeapProfiler.collectGarbage",
+            json!({}),
+        );
+        let h = self.call(Some(&page.session), "Runtime.getHeapUsage", json!({}));
+        h["usedSize"].as_f64().unwrap() as u64
+    }
+
     /// One command (in `session`, or the browser's); its result. Events are skipped.
     pub fn call(&mut self, session: Option<&str>, method: &str, params: Value) -> Value {
         self.next_id += 1;

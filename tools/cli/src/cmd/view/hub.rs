@@ -3,7 +3,6 @@
 //! them at most [`FRAME_INTERVAL`] apart and offers each event to every browser's
 //! bounded queue, counting what a full queue drops.
 
-use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -19,8 +18,9 @@ use super::roads::{self, Roads};
 pub const FRAME_INTERVAL: Duration = Duration::from_millis(100);
 /// Frames a browser's queue holds (3 s at 10 frames a second, and the statuses).
 pub const QUEUE_FRAMES: usize = 32;
-/// Track points kept for a browser that connects late (an hour at 10 a second).
-pub const HISTORY_POINTS: usize = 36_000;
+/// Track points kept for a browser that connects late: at this many, every second one
+/// goes (the older, the coarser; the memory bounded however long the drive).
+pub const HISTORY_POINTS: usize = 6_000;
 /// Browsers served at once; one more gets 503.
 pub const MAX_CLIENTS: usize = 16;
 
@@ -49,7 +49,7 @@ struct Client {
 
 struct Fanout {
     origin: Origin,
-    history: VecDeque<TrackPoint>,
+    history: Vec<TrackPoint>,
     status: Option<Frame>,
     ended: Option<Frame>,
     /// The road lines, until the first position gives them a frame (`roads_frame`).
@@ -95,7 +95,7 @@ impl Hub {
             slot: Mutex::new(Slot::default()),
             fanout: Mutex::new(Fanout {
                 origin: Origin::default(),
-                history: VecDeque::new(),
+                history: Vec::new(),
                 status: None,
                 ended: None,
                 roads,
@@ -191,9 +191,9 @@ impl Hub {
             f.last_sent = poses;
             let (ev, point) = event::pose(&p, poses, &mut f.origin);
             if f.history.len() >= HISTORY_POINTS {
-                f.history.pop_front();
+                thin(&mut f.history);
             }
-            f.history.push_back(point);
+            f.history.push(point);
             frames.push(frame("pose", &ev));
         }
         if let Some(origin) = f.origin.position()
@@ -239,6 +239,15 @@ impl Hub {
             })?;
         Ok(())
     }
+}
+
+/// Every second point, the first kept: the same track at half the resolution.
+pub fn thin<T>(points: &mut Vec<T>) {
+    let mut keep = false;
+    points.retain(|_| {
+        keep = !keep;
+        keep
+    });
 }
 
 #[cfg(test)]
@@ -297,6 +306,30 @@ mod tests {
         assert_eq!(dropped as usize, 1 + rounds as usize - held.len());
         assert_eq!(hub.dropped_total(), dropped);
         assert_eq!(reading.dropped.load(Ordering::Relaxed), 0);
+    }
+
+    #[test]
+    fn the_history_stays_bounded_and_spans_the_whole_drive() {
+        let hub = Hub::new(json!({}), None);
+        let n = 5 * HISTORY_POINTS as u64;
+        for k in 0..n {
+            hub.offer_pose(&pose(k));
+            hub.broadcast();
+        }
+        let late = hub.subscribe().unwrap();
+        let hello = late.rx.try_recv().unwrap();
+        let data = hello.lines().nth(1).unwrap().trim_start_matches("data: ");
+        let points = serde_json::from_str::<Value>(data).unwrap()["points"].clone();
+        let points = points.as_array().unwrap();
+        assert!(points.len() <= HISTORY_POINTS && points.len() > HISTORY_POINTS / 2);
+        // The first pose is still there (north 0 m), and the newest.
+        assert_eq!(points[0][2], 0.0);
+        let last = points.last().unwrap()[2].as_f64().unwrap();
+        let expected = (n - 1) as f64 * 1e-5 * 111_000.0;
+        assert!(
+            (last - expected).abs() < 0.01 * expected,
+            "{last} {expected}"
+        );
     }
 
     #[test]

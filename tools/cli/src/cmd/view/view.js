@@ -1,7 +1,9 @@
 // gpsdr view: draws the server-sent events of /events (docs/VIEW.md). No libraries.
 "use strict";
 
-const MAX_POINTS = 36000;
+// As the server: at this many points every second one goes (older is coarser, the memory
+// bounded however long the drive).
+const MAX_POINTS = 6000;
 const MODE_COLOUR = {
   "gps+dr": "#1f77b4", "dead reckoning": "#d62728", "gps only": "#2ca02c",
   "initialising": "#999999", "unknown": "#cccccc",
@@ -35,7 +37,7 @@ function connect() {
     state.pose = p;
     state.frames += 1;
     state.points.push([p.t_s, p.east_m, p.north_m, p["class"], p.mode]);
-    if (state.points.length > MAX_POINTS) state.points.splice(0, state.points.length - MAX_POINTS);
+    if (state.points.length > MAX_POINTS) state.points = state.points.filter((_, i) => i % 2 === 0);
     state.dirty = true;
   });
   es.addEventListener("roads", (e) => { state.roads = JSON.parse(e.data).lines; state.dirty = true; });
@@ -98,10 +100,14 @@ function drawTrack() {
     l.forEach((q, i) => (i ? g.lineTo(X(q[0]), Y(q[1])) : g.moveTo(X(q[0]), Y(q[1]))));
     g.stroke();
   }
+  // One path per run of the same mode.
   g.lineWidth = 2 * r; g.lineJoin = "round";
-  for (let i = 1; i < pts.length; i++) {
-    g.strokeStyle = MODE_COLOUR[pts[i][4]] || "#ccc";
-    g.beginPath(); g.moveTo(X(pts[i - 1][1]), Y(pts[i - 1][2])); g.lineTo(X(pts[i][1]), Y(pts[i][2])); g.stroke();
+  for (let i = 1; i < pts.length;) {
+    const mode = pts[i][4];
+    g.strokeStyle = MODE_COLOUR[mode] || "#ccc";
+    g.beginPath(); g.moveTo(X(pts[i - 1][1]), Y(pts[i - 1][2]));
+    for (; i < pts.length && pts[i][4] === mode; i++) g.lineTo(X(pts[i][1]), Y(pts[i][2]));
+    g.stroke();
   }
   if (p && p.east_m !== null) {
     const x = X(p.east_m), y = Y(p.north_m);

@@ -25,12 +25,12 @@ pub use hub::Hub;
 
 const AFTER_HELP: &str = "\
 The page shows the track on a local canvas (east and north metres from the first pose,
-with a scale bar; no map tiles; --roads draws a GeoJSON file's road lines under it),
-the uncertainty ellipse and the heading, the motion class
-and the fusion mode against time, each sensor's age and health flags, and the calibration
-(gyro bias and scale, odometer scale, and the noise learnt when gpsdrd publishes
-gpsdr/fusion/status/v2). It is updated at most 10 times a second; a browser that falls
-behind loses frames (counted, shown on the page) and never slows the bus.
+with a scale bar; no map tiles; --roads draws a GeoJSON file's road lines under it), the
+uncertainty ellipse and the heading, the motion class and the fusion mode against time,
+each sensor's age and health flags, and the calibration (gyro bias and scale, odometer
+scale, and the noise learnt when gpsdrd publishes gpsdr/fusion/status/v2). It is updated
+at most 10 times a second; a browser that falls behind loses frames (counted, shown on
+the page) and never slows the bus.
 
 Without --replay it subscribes to gpsdr/fusion/pose and the status on the bus given by
 --iox2-prefix and --iox2-root, and may start before gpsdrd. With --replay it plays a

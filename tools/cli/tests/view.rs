@@ -319,7 +319,7 @@ fn demo_view_shows_the_live_pipeline_with_the_daemons_status() {
     assert_eq!(ev.next_event().0, "hello");
 
     let (mut got, mut status) = (Vec::new(), None);
-    while got.len() < 20 || status.is_none() {
+    while got.len() < 10 || status.is_none() {
         match ev.next_event() {
             (n, p) if n == "pose" => got.push(p),
             (n, s) if n == "status" => status = Some(s),

@@ -49,7 +49,8 @@ fn bit_names(v: u32, all: &[(&str, u32)]) -> Vec<String> {
 }
 
 /// The local frame: east and north metres from the first pose that had a position, and
-/// seconds from the first pose.
+/// seconds from the first pose; set by the source's poses, every one of them (not only
+/// those a frame shows, which depend on timing).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Origin {
     t_ns: Option<i64>,
@@ -57,9 +58,20 @@ pub struct Origin {
 }
 
 impl Origin {
-    fn t_s(&mut self, t_ns: i64) -> f64 {
-        let t0 = *self.t_ns.get_or_insert(t_ns);
-        (t_ns - t0) as f64 * 1e-9
+    /// Takes `p` as the origin of what is not set yet.
+    pub fn note(&mut self, p: &PoseV1) {
+        self.t_ns.get_or_insert(p.header.t_valid_ns);
+        if self.pos.is_none() && p.valid_mask & pose_valid::POSITION != 0 {
+            self.pos = Some(Geodetic {
+                lat_deg: p.lat_deg,
+                lon_deg: p.lon_deg,
+                h_m: 0.0,
+            });
+        }
+    }
+
+    fn t_s(&self, t_ns: i64) -> f64 {
+        (t_ns - self.t_ns.unwrap_or(t_ns)) as f64 * 1e-9
     }
 
     /// The first position, once a pose had one.
@@ -67,10 +79,9 @@ impl Origin {
         self.pos
     }
 
-    fn east_north(&mut self, p: Geodetic) -> (f64, f64) {
-        let o = *self.pos.get_or_insert(p);
-        let d = enu_offset(o, p);
-        (d.east_m, d.north_m)
+    fn east_north(&self, p: Geodetic) -> Option<(f64, f64)> {
+        let d = enu_offset(self.pos?, p);
+        Some((d.east_m, d.north_m))
     }
 }
 
@@ -78,8 +89,8 @@ impl Origin {
 /// position `null` while unknown.
 pub type TrackPoint = Value;
 
-/// A pose as the page's `pose` event, and its track point.
-pub fn pose(p: &PoseV1, n: u64, origin: &mut Origin) -> (Value, TrackPoint) {
+/// A pose as the page's `pose` event, and its track point (`origin` has noted it).
+pub fn pose(p: &PoseV1, n: u64, origin: &Origin) -> (Value, TrackPoint) {
     let has = |bit: u32| p.valid_mask & bit != 0;
     let opt = |bit: u32, v: f64| has(bit).then_some(v);
     let age = |bit: u32, ns: i64| has(bit).then_some(ns as f64 * 1e-9);
@@ -89,7 +100,7 @@ pub fn pose(p: &PoseV1, n: u64, origin: &mut Origin) -> (Value, TrackPoint) {
         lon_deg: p.lon_deg,
         h_m: 0.0,
     });
-    let en = geo.map(|g| origin.east_north(g));
+    let en = geo.and_then(|g| origin.east_north(g));
     let (class, mode) = (class_name(p.motion_class), mode_name(p.fusion_mode));
     let cov = has(pose_valid::POSITION_COV);
     let event = json!({

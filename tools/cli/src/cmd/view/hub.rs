@@ -35,6 +35,7 @@ fn frame(name: &str, data: &Value) -> Frame {
 struct Slot {
     pose: Option<PoseV1>,
     poses: u64,
+    origin: Origin,
     status: Option<Value>,
     /// A version-2 status has arrived: version 1's are ignored from then on.
     has_v2: bool,
@@ -48,7 +49,6 @@ struct Client {
 }
 
 struct Fanout {
-    origin: Origin,
     history: Vec<TrackPoint>,
     status: Option<Frame>,
     ended: Option<Frame>,
@@ -94,7 +94,6 @@ impl Hub {
             source,
             slot: Mutex::new(Slot::default()),
             fanout: Mutex::new(Fanout {
-                origin: Origin::default(),
                 history: Vec::new(),
                 status: None,
                 ended: None,
@@ -111,6 +110,7 @@ impl Hub {
     /// The newest pose (the source's side: no wait on any browser).
     pub fn offer_pose(&self, p: &PoseV1) {
         let mut s = lock(&self.slot);
+        s.origin.note(p);
         s.pose = Some(*p);
         s.poses += 1;
     }
@@ -176,9 +176,15 @@ impl Hub {
 
     /// One broadcast: what the slot holds that is new, to every browser.
     pub fn broadcast(&self) {
-        let (pose, poses, status, ended) = {
+        let (pose, poses, origin, status, ended) = {
             let mut s = lock(&self.slot);
-            (s.pose.take(), s.poses, s.status.take(), s.ended.take())
+            (
+                s.pose.take(),
+                s.poses,
+                s.origin,
+                s.status.take(),
+                s.ended.take(),
+            )
         };
         let mut f = lock(&self.fanout);
         let mut frames = Vec::new();
@@ -189,14 +195,14 @@ impl Hub {
         }
         if let Some(p) = pose.filter(|_| poses > f.last_sent) {
             f.last_sent = poses;
-            let (ev, point) = event::pose(&p, poses, &mut f.origin);
+            let (ev, point) = event::pose(&p, poses, &origin);
             if f.history.len() >= HISTORY_POINTS {
                 thin(&mut f.history);
             }
             f.history.push(point);
             frames.push(frame("pose", &ev));
         }
-        if let Some(origin) = f.origin.position()
+        if let Some(origin) = origin.position()
             && let Some(r) = f.roads.take()
         {
             let fr = frame("roads", &roads::event(&r, origin));

@@ -118,7 +118,8 @@ impl Browser {
         self.child.id()
     }
 
-    /// The resident memory of its renderer processes (the pages), bytes.
+    /// The resident memory of its renderer processes for web pages (not the one of the
+    /// browser's own user interface, `--top-chrome-webui`), bytes.
     pub fn renderer_rss_bytes(&self) -> u64 {
         let procs: Vec<(u32, u32, String)> = std::fs::read_dir("/proc")
             .unwrap()
@@ -148,6 +149,7 @@ impl Browser {
         procs
             .iter()
             .filter(|p| family.contains(&p.0) && p.2.contains("--type=renderer"))
+            .filter(|p| !p.2.contains("--top-chrome-webui"))
             .filter_map(|p| {
                 let status = std::fs::read_to_string(format!("/proc/{}/status", p.0)).ok()?;
                 let kb: u64 = status

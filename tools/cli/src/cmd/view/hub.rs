@@ -18,9 +18,9 @@ use super::roads::{self, Roads};
 pub const FRAME_INTERVAL: Duration = Duration::from_millis(100);
 /// Frames a browser's queue holds (3 s at 10 frames a second, and the statuses).
 pub const QUEUE_FRAMES: usize = 32;
-/// Track points kept for a browser that connects late: at this many, every second one
-/// goes (the older, the coarser; the memory bounded however long the drive).
-pub const HISTORY_POINTS: usize = 6_000;
+/// Track points kept for a browser that connects late (4 minutes at 10 a second); past
+/// it each new point takes the place of one in the older half (see [`Thinned`]).
+pub const HISTORY_POINTS: usize = 2_400;
 /// Browsers served at once; one more gets 503.
 pub const MAX_CLIENTS: usize = 16;
 
@@ -49,7 +49,7 @@ struct Client {
 }
 
 struct Fanout {
-    history: Vec<TrackPoint>,
+    history: Thinned<TrackPoint>,
     status: Option<Frame>,
     ended: Option<Frame>,
     /// The road lines, until the first position gives them a frame (`roads_frame`).
@@ -94,7 +94,7 @@ impl Hub {
             source,
             slot: Mutex::new(Slot::default()),
             fanout: Mutex::new(Fanout {
-                history: Vec::new(),
+                history: Thinned::new(HISTORY_POINTS),
                 status: None,
                 ended: None,
                 roads,
@@ -156,7 +156,7 @@ impl Hub {
             "source": self.source,
             "frame_interval_ms": FRAME_INTERVAL.as_millis() as u64,
             "queue_frames": QUEUE_FRAMES,
-            "points": f.history.iter().collect::<Vec<_>>(),
+            "points": f.history.points,
         });
         // Room for these four is reserved above the queue's size: they always fit.
         let _ = tx.try_send(frame("hello", &hello));
@@ -196,9 +196,6 @@ impl Hub {
         if let Some(p) = pose.filter(|_| poses > f.last_sent) {
             f.last_sent = poses;
             let (ev, point) = event::pose(&p, poses, &origin);
-            if f.history.len() >= HISTORY_POINTS {
-                thin(&mut f.history);
-            }
             f.history.push(point);
             frames.push(frame("pose", &ev));
         }
@@ -247,13 +244,35 @@ impl Hub {
     }
 }
 
-/// Every second point, the first kept: the same track at half the resolution.
-pub fn thin<T>(points: &mut Vec<T>) {
-    let mut keep = false;
-    points.retain(|_| {
-        keep = !keep;
-        keep
-    });
+/// A track of at most `cap` points that spans the whole drive: once full, each new point
+/// removes one from the older half, every second one in turn, sweeping from the start
+/// again when the sweep reaches the middle. The older, the coarser; the count (and the
+/// memory) constant however long the drive. The page keeps its points the same way.
+pub struct Thinned<T> {
+    pub points: Vec<T>,
+    cap: usize,
+    cursor: usize,
+}
+
+impl<T> Thinned<T> {
+    pub fn new(cap: usize) -> Self {
+        Thinned {
+            points: Vec::with_capacity(cap + 1),
+            cap: cap.max(4),
+            cursor: 1,
+        }
+    }
+
+    pub fn push(&mut self, p: T) {
+        self.points.push(p);
+        if self.points.len() > self.cap {
+            if self.cursor >= self.points.len() / 2 {
+                self.cursor = 1;
+            }
+            self.points.remove(self.cursor);
+            self.cursor += 1;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -315,9 +334,9 @@ mod tests {
     }
 
     #[test]
-    fn the_history_stays_bounded_and_spans_the_whole_drive() {
+    fn the_history_stays_at_its_size_and_spans_the_whole_drive() {
         let hub = Hub::new(json!({}), None);
-        let n = 5 * HISTORY_POINTS as u64;
+        let n = 10 * HISTORY_POINTS as u64;
         for k in 0..n {
             hub.offer_pose(&pose(k));
             hub.broadcast();
@@ -326,16 +345,38 @@ mod tests {
         let hello = late.rx.try_recv().unwrap();
         let data = hello.lines().nth(1).unwrap().trim_start_matches("data: ");
         let points = serde_json::from_str::<Value>(data).unwrap()["points"].clone();
-        let points = points.as_array().unwrap();
-        assert!(points.len() <= HISTORY_POINTS && points.len() > HISTORY_POINTS / 2);
-        // The first pose is still there (north 0 m), and the newest.
-        assert_eq!(points[0][2], 0.0);
-        let last = points.last().unwrap()[2].as_f64().unwrap();
-        let expected = (n - 1) as f64 * 1e-5 * 111_000.0;
+        let north: Vec<f64> = points
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p[2].as_f64().unwrap())
+            .collect();
+        assert_eq!(north.len(), HISTORY_POINTS);
+        // The first pose and the newest are there, in order, and the newer half is dense.
+        assert_eq!(north[0], 0.0);
+        assert!(north.windows(2).all(|w| w[0] < w[1]));
+        let step = |k: u64| k as f64 * 1e-5 * 111_000.0;
+        let last = *north.last().unwrap();
+        assert!((last - step(n - 1)).abs() < 0.01 * step(n - 1), "{last}");
+        let recent = &north[north.len() - 100..];
         assert!(
-            (last - expected).abs() < 0.01 * expected,
-            "{last} {expected}"
+            recent
+                .windows(2)
+                .all(|w| (w[1] - w[0] - step(1)).abs() < 0.01)
         );
+    }
+
+    #[test]
+    fn thinning_keeps_the_count_and_the_ends() {
+        let mut t = Thinned::new(10);
+        for k in 0..1000 {
+            t.push(k);
+            assert!(t.points.len() <= 10);
+        }
+        assert_eq!(t.points.len(), 10);
+        assert_eq!(t.points[0], 0);
+        assert_eq!(*t.points.last().unwrap(), 999);
+        assert!(t.points.windows(2).all(|w| w[0] < w[1]));
     }
 
     #[test]

@@ -1,9 +1,10 @@
 // gpsdr view: draws the server-sent events of /events (docs/VIEW.md). No libraries.
 "use strict";
 
-// As the server: at this many points every second one goes (older is coarser, the memory
-// bounded however long the drive).
-const MAX_POINTS = 6000;
+// As the server (hub.rs, Thinned): past this many points each new one takes the place of
+// one in the older half, every second one in turn: the whole drive, the older the coarser,
+// the count (and the memory) constant however long the drive.
+const MAX_POINTS = 2400;
 const MODE_COLOUR = {
   "gps+dr": "#1f77b4", "dead reckoning": "#d62728", "gps only": "#2ca02c",
   "initialising": "#999999", "unknown": "#cccccc",
@@ -13,7 +14,7 @@ const CLASS_COLOUR = {
   "gps blocked": "#9467bd", "gps low speed": "#8c564b", "unknown": "#cccccc",
 };
 
-const state = { points: [], roads: [], pose: null, status: null, frames: 0, dropped: 0, dirty: true };
+const state = { points: [], thinAt: 1, roads: [], pose: null, status: null, frames: 0, dropped: 0, dirty: true };
 const $ = (id) => document.getElementById(id);
 const fix = (v, d, unit) => (v === null || v === undefined) ? "unknown" : v.toFixed(d) + (unit || "");
 
@@ -26,6 +27,7 @@ function connect() {
   es.addEventListener("hello", (e) => {
     const d = JSON.parse(e.data);
     state.points = d.points;
+    state.thinAt = 1;
     const s = d.source;
     if (s.kind === "drive folder") text("status-note", "no status message: a drive folder has no daemon (its ages are unknown)");
     text("source", s.kind === "bus" ? "bus: " + s.pose
@@ -37,7 +39,11 @@ function connect() {
     state.pose = p;
     state.frames += 1;
     state.points.push([p.t_s, p.east_m, p.north_m, p["class"], p.mode]);
-    if (state.points.length > MAX_POINTS) state.points = state.points.filter((_, i) => i % 2 === 0);
+    if (state.points.length > MAX_POINTS) {
+      if (state.thinAt >= state.points.length / 2) state.thinAt = 1;
+      state.points.splice(state.thinAt, 1);
+      state.thinAt += 1;
+    }
     state.dirty = true;
   });
   es.addEventListener("roads", (e) => { state.roads = JSON.parse(e.data).lines; state.dirty = true; });

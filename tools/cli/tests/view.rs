@@ -225,10 +225,12 @@ fn view_shows_the_poses_published_on_its_bus() {
         String::from_utf8_lossy(&out.stderr)
     );
 
+    // Up to pose 50: those the view surely had while pub-test still ran (the last ones
+    // may leave with their publisher when it exits).
     let mut got = Vec::new();
     while got
         .last()
-        .is_none_or(|p: &Value| test_pose_index(p) + 1 < count)
+        .is_none_or(|p: &Value| test_pose_index(p) < count / 2)
     {
         let (name, p) = ev.next_event();
         assert_eq!(name, "pose", "{p}");
@@ -350,6 +352,11 @@ const SHOWN: &str = "(() => { const e = (id) => document.getElementById(id); \
     return { n: Number(e('pose-count').textContent), cls: e('class').textContent, \
     mode: e('mode').textContent }; })()";
 
+/// The text of the element `id` (`null` until the page has loaded).
+fn text_of(id: &str) -> String {
+    format!("document.getElementById('{id}')?.textContent ?? null")
+}
+
 /// Pixels the track canvas has drawn (not transparent).
 const TRACK_PIXELS: &str = "(() => { const c = document.getElementById('track'); \
     if (!c) return 0; const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; \
@@ -399,7 +406,7 @@ fn view_page_in_headless_chromium_shows_the_pose_count_rising_with_class_and_mod
     eprintln!("chromium: page showed {first} then {second}; track canvas {drawn} pixels drawn");
 
     // The whole drive on the page, then the picture.
-    b.eval_until(&page, "document.getElementById('link').textContent", |t| {
+    b.eval_until(&page, &text_of("link"), |t| {
         t.as_str().is_some_and(|t| t.starts_with("replay done"))
     });
     let png = b.screenshot(&page);
@@ -411,6 +418,96 @@ fn view_page_in_headless_chromium_shows_the_pose_count_rising_with_class_and_mod
     let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("view-chromium.png");
     std::fs::write(&shot, &png).unwrap();
     eprintln!("chromium: screenshot {}", shot.display());
+    drop(b);
+    v.terminate("gpsdr view: stopping");
+}
+
+#[test]
+fn view_page_in_headless_chromium_shows_the_bus_status_v2_and_poses() {
+    use gpsdr_ipc_types::pose::{fusion_mode, motion_class, pose_valid};
+    use gpsdr_ipc_types::status::noise_flags;
+    use gpsdr_ipc_types::{Bus, BusConfig, PoseV1, StatusV2, services};
+
+    let exe = view_support::devtools::chromium();
+    if !gpsdr_test_support::runs_or_skips(
+        exe.is_some(),
+        "CHROMIUM-SKIP:",
+        "view_page_in_headless_chromium_shows_the_bus_status_v2_and_poses",
+        "no /usr/bin/chromium (tests/run installs Debian's chromium as root)",
+    ) {
+        return;
+    }
+    let bus = TestBus::new("viewchrbus");
+    // Its ports are open once it says it serves: what is published from then on arrives.
+    let v = view(&bus, "gpsdr view", &[]);
+    let addr = served_addr(&v);
+    let mut b = view_support::devtools::Browser::start(&exe.unwrap(), &bus.dir.join("chromium"));
+    let page = b.open(&format!("http://{addr}/"));
+    b.eval_until(&page, &text_of("link"), |t| t == "connected");
+
+    // This process publishes on the view's bus (and stays, so nothing is lost with a
+    // publisher that went away): a status v2, then poses.
+    let cfg = BusConfig {
+        prefix: Some(bus.prefix.clone()),
+        root: Some(bus.root.clone()),
+    };
+    let node = Bus::open("view-test", &cfg).unwrap();
+    let mut status = node.publisher(services::FUSION_STATUS_V2).unwrap();
+    let mut st = StatusV2::default();
+    st.gyro.received = 4321;
+    st.noise.gyro_rate_hz = 100.0;
+    st.noise.flags = noise_flags::LEARNING;
+    status.publish(st).unwrap();
+    let note = b.eval_until(&page, &text_of("status-note"), |t| {
+        t.as_str().is_some_and(|t| t.starts_with("status v2"))
+    });
+    let noise = b.eval(
+        &page,
+        "Array.from(document.querySelectorAll('#noise tr')).map((r) => r.textContent)",
+    );
+    let noise: Vec<&str> = noise
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        noise.len(),
+        15,
+        "every learnt-noise field: {noise:?} ({note})"
+    );
+    assert!(noise.contains(&"gyro_rate_hz100"), "{noise:?}");
+    assert!(noise.contains(&"flagslearning"), "{noise:?}");
+    let gyro = b.eval(
+        &page,
+        "Array.from(document.querySelectorAll('#sensor-gyro td')).map((c) => c.textContent)",
+    );
+    assert_eq!(gyro[2], "4321", "the gyro's received count: {gyro}");
+
+    let mut poses = node.publisher(services::FUSION_POSE).unwrap();
+    let count = 60;
+    for k in 0..count {
+        let mut p = PoseV1 {
+            valid_mask: pose_valid::POSITION | pose_valid::AGE_GYRO,
+            lat_deg: 48.1 + k as f64 * 1e-5,
+            lon_deg: 11.5,
+            motion_class: motion_class::TURN,
+            fusion_mode: fusion_mode::DR_ONLY,
+            ..PoseV1::default()
+        };
+        p.header.t_valid_ns = 1_000_000_000 + k * 20_000_000;
+        poses.publish(p).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let shown = b.eval_until(&page, SHOWN, |s| s["n"].as_u64() == Some(count as u64));
+    assert_eq!(shown["cls"], "turn", "{shown}");
+    assert_eq!(shown["mode"], "dead reckoning", "{shown}");
+    let gyro = b.eval(
+        &page,
+        "Array.from(document.querySelectorAll('#sensor-gyro td')).map((c) => c.textContent)",
+    );
+    assert_eq!(gyro[0], "0.00 s", "{gyro}");
+    assert_eq!(gyro[1], "ok", "{gyro}");
     drop(b);
     v.terminate("gpsdr view: stopping");
 }
@@ -459,7 +556,7 @@ fn view_soak_the_page_memory_stays_flat_over_a_long_drive() {
         let heap = b.js_heap_bytes(&page);
         let rss = b.renderer_rss_bytes();
         let shown = b.eval(&page, SHOWN);
-        let frames = b.eval(&page, "document.getElementById('frame-count').textContent");
+        let frames = b.eval(&page, &text_of("frame-count"));
         eprintln!(
             "SOAK minute {minute:2}: JS heap {:.2} MB, renderer RSS {:.1} MB, poses {}, frames {}, {} / {}",
             heap as f64 / 1e6,

@@ -72,16 +72,20 @@ pub struct View {
     pub url: String,
 }
 
+/// iceoryx2 installs its SIGINT/SIGTERM handler on the first WaitSet wait; installed
+/// now, a signal while the bus or the replay is still opening ends the view as one later
+/// does (as gpsdrd does at its start). Idempotent.
+fn keep_signals() {
+    let _ = iceoryx2_bb_posix::signal::SignalHandler::termination_requested();
+}
+
 /// Binds `listen`, starts the HTTP server and the broadcaster, and prints the URL.
 pub fn start(
     listen: SocketAddr,
     source: serde_json::Value,
     roads: Option<roads::Roads>,
 ) -> anyhow::Result<View> {
-    // iceoryx2 installs its SIGINT/SIGTERM handler on the first WaitSet wait; installed
-    // now, a signal while the bus or the replay is still opening ends the view as one
-    // later does (as gpsdrd does at its start).
-    let _ = iceoryx2_bb_posix::signal::SignalHandler::termination_requested();
+    keep_signals();
     // Rust ignores SIGPIPE; main() restores it for the pipes, but a browser closing its
     // socket must end only its stream.
     // SAFETY: setting a signal's disposition; no handler runs our code.
@@ -186,6 +190,7 @@ pub fn stopping(hub: &Hub) {
 }
 
 pub fn run(bus: &BusConfig, a: &ViewArgs) -> anyhow::Result<()> {
+    keep_signals();
     let roads = a.roads.as_deref().map(roads::load).transpose()?;
     if let (Some(r), Some(p)) = (&roads, &a.roads) {
         eprintln!(
@@ -197,8 +202,9 @@ pub fn run(bus: &BusConfig, a: &ViewArgs) -> anyhow::Result<()> {
         );
     }
     let Some(dir) = a.replay.clone() else {
+        let reader = bus_source::BusReader::open(bus)?;
         let view = start(a.listen, bus_source::describe(), roads)?;
-        bus_source::run(bus, &view.hub, &AtomicBool::new(false))?;
+        reader.run(&view.hub, &AtomicBool::new(false))?;
         stopping(&view.hub);
         return Ok(());
     };

@@ -11,7 +11,7 @@ use std::process::Command;
 
 use gpsdr_test_support::{Proc, TestBus, data};
 use serde_json::Value;
-use view_support::{Events, get, get_as, served_addr};
+use view_support::{Events, Server, get, get_as, served_addr};
 
 const GPSDR: &str = env!("CARGO_BIN_EXE_gpsdr");
 const CLASSES: [&str; 6] = [
@@ -24,10 +24,10 @@ const CLASSES: [&str; 6] = [
 ];
 const MODES: [&str; 4] = ["initialising", "gps+dr", "dead reckoning", "gps only"];
 
-fn view(bus: &TestBus, name: &str, args: &[&str]) -> Proc {
+fn view(bus: &TestBus, name: &str, args: &[&str]) -> Server {
     let mut c = bus.cmd(GPSDR);
     c.args(["view", "--listen", "127.0.0.1:0"]).args(args);
-    Proc::spawn(name, &mut c)
+    Server::new(Proc::spawn(name, &mut c))
 }
 
 fn poses(events: &[(String, Value)]) -> Vec<&Value> {
@@ -315,7 +315,7 @@ fn demo_view_shows_the_live_pipeline_with_the_daemons_status() {
         std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()),
     )
     .stdout(std::process::Stdio::null());
-    let demo = Proc::spawn("gpsdr demo --view", &mut c);
+    let demo = Server::new(Proc::spawn("gpsdr demo --view", &mut c));
     let addr = served_addr(&demo);
     let mut ev = Events::open(addr);
     assert_eq!(ev.next_event().0, "hello");

@@ -14,6 +14,45 @@ use serde_json::Value;
 /// Generous: a busy machine may stall a read for seconds; a stuck server still fails.
 const READ_TIMEOUT: Duration = Duration::from_secs(60);
 
+/// A server process (`gpsdr view`, `gpsdr demo --view`) that a failing test does not
+/// leave running: dropped without [`Server::terminate`], it gets SIGTERM (its clean
+/// shutdown: the demo's own processes end with it), and SIGKILL after 10 s.
+pub struct Server(Option<Proc>);
+
+impl Server {
+    pub fn new(p: Proc) -> Server {
+        Server(Some(p))
+    }
+
+    /// SIGTERM; the log line containing `what`; asserts a clean exit.
+    pub fn terminate(mut self, what: &str) -> String {
+        self.0.take().unwrap().terminate(what)
+    }
+}
+
+impl std::ops::Deref for Server {
+    type Target = Proc;
+    fn deref(&self) -> &Proc {
+        self.0.as_ref().unwrap()
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let Some(mut p) = self.0.take() else { return };
+        // SAFETY: kill(2) on our own child's id, which it keeps until we wait on it.
+        unsafe {
+            libc::kill(p.child.id() as libc::pid_t, libc::SIGTERM);
+        }
+        let end = std::time::Instant::now() + Duration::from_secs(10);
+        while p.child.try_wait().is_ok_and(|s| s.is_none()) && std::time::Instant::now() < end {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let _ = p.child.kill();
+        let _ = p.child.wait();
+    }
+}
+
 /// The address in the server's `gpsdr view: serving http://ADDR/` line.
 pub fn served_addr(p: &Proc) -> SocketAddr {
     let line = p.wait_log("gpsdr view: serving http://");

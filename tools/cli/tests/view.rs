@@ -368,7 +368,7 @@ fn view_page_in_headless_chromium_shows_the_pose_count_rising_with_class_and_mod
     if !gpsdr_test_support::runs_or_skips(
         exe.is_some(),
         "CHROMIUM-SKIP:",
-        "view_page_in_headless_chromium",
+        "view_page_in_headless_chromium_shows_the_pose_count_rising_with_class_and_mode",
         "no /usr/bin/chromium (tests/run installs Debian's chromium as root)",
     ) {
         return;

@@ -48,6 +48,22 @@ fn shift_fixes(drive: &mut Drive, from_s: f64, to_s: f64, east_m: f64, north_m: 
     }
 }
 
+/// The drive with every fix reaching the core `lead_ms` before its time of validity, so
+/// before the gyro samples of its time (a CAN reader behind the GPS reader).
+fn fixes_ahead(drive: &Drive, lead_ms: i64) -> Drive {
+    let mut ahead = Drive {
+        events: drive.events.clone(),
+        truth: drive.truth.clone(),
+    };
+    for (t_rx, e) in ahead.events.iter_mut() {
+        if let Event::Gps(f) = e {
+            *t_rx = f.t_valid - Span::from_ms(lead_ms);
+        }
+    }
+    ahead.events.sort_by_key(|(t, _)| *t);
+    ahead
+}
+
 fn error_m(pose: &Pose, drive: &Drive, i: usize) -> f64 {
     enu_offset(drive.truth[i].position, pose.position.unwrap()).norm_m()
 }
@@ -230,16 +246,7 @@ fn a_fix_that_arrives_ahead_of_the_gyro_is_compared_with_dr_carried_to_its_time(
     // the newest dead-reckoned position as it stands, each fix would pull the pose
     // 12 m (0.6 s at 20 m/s) ahead of the car.
     let drive = motorway(120.0, &Sensors::default(), 62);
-    let mut ahead = Drive {
-        events: drive.events.clone(),
-        truth: drive.truth.clone(),
-    };
-    for (t_rx, e) in ahead.events.iter_mut() {
-        if let Event::Gps(f) = e {
-            *t_rx = f.t_valid - Span::from_ms(600);
-        }
-    }
-    ahead.events.sort_by_key(|(t, _)| *t);
+    let ahead = fixes_ahead(&drive, 600);
     let (in_order, early) = (mean_error_m(&drive), mean_error_m(&ahead));
     println!(
         "mean position error at 20 m/s: fixes after their gyro samples {in_order:.2} m; 0.6 s ahead of them {early:.2} m"
@@ -263,16 +270,7 @@ fn a_fix_ahead_of_the_gyro_waits_for_it_and_the_odometer_scale_is_learnt_as_in_o
         ..Sensors::default()
     };
     let drive = motorway(180.0, &sensors, 63);
-    let mut ahead = Drive {
-        events: drive.events.clone(),
-        truth: drive.truth.clone(),
-    };
-    for (t_rx, e) in ahead.events.iter_mut() {
-        if let Event::Gps(f) = e {
-            *t_rx = f.t_valid - Span::from_ms(600);
-        }
-    }
-    ahead.events.sort_by_key(|(t, _)| *t);
+    let ahead = fixes_ahead(&drive, 600);
     let (mut a, mut b) = (nav(), nav());
     let in_order = run(&mut a, &drive);
     let early = run(&mut b, &ahead);

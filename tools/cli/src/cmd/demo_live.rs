@@ -11,10 +11,12 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use gpsdr_fusion::geodesy::{Geodetic, enu_offset};
 use gpsdr_ipc_types::iceoryx2::prelude::*;
-use gpsdr_ipc_types::pose::{fusion_mode, motion_class, pose_valid};
+use gpsdr_ipc_types::pose::pose_valid;
 use gpsdr_ipc_types::services::FUSION_POSE;
 use gpsdr_ipc_types::{Bus, BusConfig, PoseV1};
 use gpsdr_replay::Outage;
+
+use crate::cmd::view::event::{class_name, mode_name};
 use gpsdr_replay::eval::Truth;
 
 /// What the live run measured.
@@ -115,27 +117,6 @@ impl Drop for Procs {
             let _ = c.kill();
             let _ = c.wait();
         }
-    }
-}
-
-fn mode_name(m: u8) -> &'static str {
-    match m {
-        fusion_mode::GPS_DR => "gps+dr",
-        fusion_mode::DR_ONLY => "dead reckoning",
-        fusion_mode::GPS_ONLY => "gps only",
-        _ => "initialising",
-    }
-}
-
-fn class_name(c: u8) -> &'static str {
-    match c {
-        motion_class::STOP => "stop",
-        motion_class::STRAIGHT => "straight",
-        motion_class::TURN => "turn",
-        motion_class::TRANSITION => "transition",
-        motion_class::GPS_BLOCKED => "gps blocked",
-        motion_class::GPS_LOW_SPEED => "gps low speed",
-        _ => "?",
     }
 }
 

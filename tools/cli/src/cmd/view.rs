@@ -2,7 +2,7 @@
 //! CSS in the binary) and a server-sent-events stream fed from the bus or a replay.
 
 mod bus_source;
-mod event;
+pub(crate) mod event;
 mod http;
 mod hub;
 mod replay_source;

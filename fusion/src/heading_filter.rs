@@ -167,11 +167,10 @@ impl HeadingFilter {
             n.straight_rate_sigma_dps.hypot(curvature_dps)
         };
         let configured = self.integrated_noise_var(dt_s) + (rate_sigma * dt_s).powi(2);
-        let r = match stop_var {
-            _ if !stopped => configured,
-            StopRateVar::Configured => configured,
-            StopRateVar::AtLeast(var) => configured.max(var * dt_s * dt_s),
-            StopRateVar::Learnt(var) => var * dt_s * dt_s,
+        let r = match (stopped, stop_var) {
+            (true, StopRateVar::AtLeast(var)) => configured.max(var * dt_s * dt_s),
+            (true, StopRateVar::Learnt(var)) => var * dt_s * dt_s,
+            _ => configured,
         };
         let (x, inn, t) = scalar_update_gain(&mut self.p, &h, gyro_dtheta_deg, r, None);
         self.transform = t * self.transform;

@@ -8,9 +8,10 @@
 //! a history clamped to its newest sample: its window closed at a time the gyro had not
 //! reached, and its speed update divided the odometer's count up to the newest sample by
 //! the whole time between fixes, reading the odometer scale short by the lead. Two
-//! replays of the simulated demo drive started 0.5 s apart at 5 times real time (a lead
-//! of about 2 s) learnt a scale of 0.470 m a pulse for replay's 0.414 and drove 74 m
-//! from replay's track at p99 (docs/RELIABILITY.md, item 5). Held until the gyro has
+//! replays of the simulated demo drive at 5 times real time, started one after the
+//! other (gpsdr-can's stream behind by under 1 s of drive time), learnt a scale of 0.470
+//! m a pulse for replay's 0.414 and drove 74 m from replay's track at p99
+//! (docs/RELIABILITY.md, item 5). Held until the gyro has
 //! passed the fix's receive time, it is used where a replay in receive order uses it:
 //! before the first CAN sample valid after that time.
 //!
@@ -45,20 +46,16 @@ impl Navigator {
     /// A CAN sample valid at `t` is about to be used: a held fix received before it goes
     /// first, as a replay in receive order feeds it (CAN before GPS at the same time).
     pub(super) fn release_fix_received_before(&mut self, t: MonoTime) {
-        if self
-            .held_fix
-            .is_some_and(|f| f.t_receive.max(f.t_valid) < t)
-            && let Some(fix) = self.held_fix.take()
-        {
-            self.use_fix(fix);
-        }
+        self.release_held_if(|f| f.t_receive.max(f.t_valid) < t);
     }
 
     /// The pose bridging a silent gyro has reached `t`: a fix held for it is used.
     pub(super) fn release_held_fix(&mut self, t: MonoTime) {
-        if self.held_fix.is_some_and(|f| f.t_valid <= t)
-            && let Some(fix) = self.held_fix.take()
-        {
+        self.release_held_if(|f| f.t_valid <= t);
+    }
+
+    fn release_held_if(&mut self, ready: impl Fn(&GpsFix) -> bool) {
+        if let Some(fix) = self.held_fix.take_if(|f| ready(f)) {
             self.use_fix(fix);
         }
     }

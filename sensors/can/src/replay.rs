@@ -24,7 +24,7 @@ use gpsdr_decode::can_monitor::MonitorCounts;
 use gpsdr_decode::candump::CandumpReader;
 use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::PoseV1;
-use gpsdr_pace::{PosePacer, SpeedClock, wait_until};
+use gpsdr_pace::{Pace, PosePacer, SpeedClock, wait_until};
 use gpsdr_units::time::Span;
 use tracing::info;
 
@@ -44,6 +44,8 @@ pub struct ReplayOptions {
     pub linger: Duration,
     /// The log's interfaces to read; empty: all.
     pub ifaces: Vec<String>,
+    /// A drive clock shared with other replays (`--sync FILE`, [`gpsdr_pace::drive_clock`]).
+    pub sync: Option<PathBuf>,
 }
 
 /// What a replay counted beyond [`Counts`].
@@ -54,6 +56,8 @@ pub struct ReplayStats {
     pub other_iface: u64,
     /// Log lines that are not frames (skipped).
     pub rejected_lines: u64,
+    /// Messages skipped as behind the shared drive clock (a replay restarted mid-drive).
+    pub behind_clock: u64,
 }
 
 /// Replays `opts.path` until its end or `stop`.
@@ -75,7 +79,10 @@ pub fn replay(
     let mut log = CandumpReader::new(BufReader::with_capacity(1 << 16, file));
     let mut out = Publishers::open(bus)?;
     let mut pacer = PosePacer::new(bus, opts.pose_timeout, opts.speed)?;
-    let mut clock = SpeedClock::new(opts.speed);
+    let mut clock = match &opts.sync {
+        Some(path) => SpeedClock::synced(opts.speed, path.clone()),
+        None => SpeedClock::new(opts.speed),
+    };
     let mut st = ReplayStats::default();
     info!(
         log = %opts.path.display(),
@@ -108,9 +115,13 @@ pub fn replay(
                 Out::Wheel(w) => w.header.t_receive_ns,
                 Out::Gyro(g) => g.header.t_receive_ns,
             };
-            if !clock.hold(t, &stop) {
-                stopped = true;
-                break 'log;
+            match clock.hold(t, &stop)? {
+                Pace::Due => {}
+                Pace::Behind => continue,
+                Pace::Stopped => {
+                    stopped = true;
+                    break 'log;
+                }
             }
             let s = out.next_seq();
             let w = opts.window;
@@ -130,6 +141,7 @@ pub fn replay(
         stopped = !pacer.finish(&stop, None, opts.linger, used)?;
     }
     st.rejected_lines = log.counts().rejected;
+    st.behind_clock = clock.skipped;
     log_exit(&st, stopped, &dec.monitor_counts(), out.next_seq());
     Ok(st)
 }
@@ -138,7 +150,7 @@ pub fn replay(
 fn log_exit(st: &ReplayStats, stopped: bool, m: &MonitorCounts, next_seq: u64) {
     info!(
         "replay exit{}: {} other_iface={} rejected_lines={} stale={} lost_by_counter={} \
-         lost_by_time={} bad_checksums={} next_seq={}",
+         lost_by_time={} bad_checksums={} next_seq={} behind_clock={}",
         if stopped { " (stopped)" } else { "" },
         st.counts.line(),
         st.other_iface,
@@ -148,5 +160,6 @@ fn log_exit(st: &ReplayStats, stopped: bool, m: &MonitorCounts, next_seq: u64) {
         m.lost_by_time,
         m.bad_checksums,
         next_seq,
+        st.behind_clock,
     );
 }

@@ -37,6 +37,12 @@ struct Args {
     /// same flag as gpsdr-can's, counted in this stream's messages (was --fixes-ahead).
     #[arg(long = "ahead", alias = "fixes-ahead", default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..=12), requires = "replay")]
     ahead: u64,
+    /// Replay: pace by a drive clock shared through FILE with the other replays of the
+    /// same drive (give gpsdr-can and gpsdr-gps the same FILE and --speed): their streams
+    /// stay aligned whenever each starts. The first to start writes FILE; a replay started
+    /// later, or restarted, resumes at the drive's current time. Delete FILE for a new drive.
+    #[arg(long, value_name = "FILE", requires = "replay")]
+    sync: Option<PathBuf>,
     /// Replay: without a pose from gpsdrd for this long, stop waiting for it (seconds).
     #[arg(long, default_value_t = 5.0, value_parser = gpsdr_pace::parse_seconds, requires = "replay")]
     pose_timeout_s: f64,
@@ -61,12 +67,17 @@ fn main() -> anyhow::Result<()> {
     let bus = Bus::open("gpsdr-gps", &args.process.bus_config()).context("opening the bus")?;
     match args.replay {
         Some(path) => {
+            anyhow::ensure!(
+                args.sync.is_none() || args.speed > 0.0,
+                "--sync needs a --speed above 0 (at 0 the daemon's poses set the pace)"
+            );
             let opts = ReplayOptions {
                 path,
                 speed: args.speed,
                 fixes_ahead: args.ahead as usize,
                 pose_timeout: Duration::from_secs_f64(args.pose_timeout_s),
                 linger: Duration::from_millis(500),
+                sync: args.sync,
             };
             gpsdr_gps::replay::replay(&cfg, &bus, stop, &opts)?;
         }

@@ -28,7 +28,7 @@ use gpsdr_decode::gps_time::ValidityConfig;
 use gpsdr_ipc_types::bus::SeqCounter;
 use gpsdr_ipc_types::services::GPS_FIX;
 use gpsdr_ipc_types::{Bus, PoseV1};
-use gpsdr_pace::{PosePacer, SpeedClock, wait_until};
+use gpsdr_pace::{Pace, PosePacer, SpeedClock, wait_until};
 use gpsdr_units::time::{Latency, Span};
 use tracing::{info, warn};
 
@@ -49,6 +49,8 @@ pub struct ReplayOptions {
     pub pose_timeout: Duration,
     /// Stay this long after the end (and after the daemon caught up) before leaving.
     pub linger: Duration,
+    /// A drive clock shared with other replays (`--sync FILE`, [`gpsdr_pace::drive_clock`]).
+    pub sync: Option<PathBuf>,
 }
 
 /// What a replay did.
@@ -59,6 +61,8 @@ pub struct ReplayStats {
     pub fixes_without_time: u64,
     pub publish_errors: u64,
     pub bad_prefixes: u64,
+    /// Fixes skipped as behind the shared drive clock (a replay restarted mid-drive).
+    pub behind_clock: u64,
 }
 
 /// The validity mapping a replay uses: the drive folders' default with this receiver's latency.
@@ -90,7 +94,10 @@ pub fn replay(
     let seq = SeqCounter::new();
     let mut publisher = bus.publisher_with_seq(GPS_FIX, &seq)?;
     let mut pacer = PosePacer::new(bus, opts.pose_timeout, opts.speed)?;
-    let mut clock = SpeedClock::new(opts.speed);
+    let mut clock = match &opts.sync {
+        Some(path) => SpeedClock::synced(opts.speed, path.clone()),
+        None => SpeedClock::new(opts.speed),
+    };
     let mut stats = ReplayStats::default();
     log.fill().context("reading the replay log")?;
     info!(
@@ -117,9 +124,13 @@ pub fn replay(
             continue;
         };
         let key = m.header.t_receive_ns;
-        if !clock.hold(key, &stop) {
-            stopped = true;
-            break;
+        match clock.hold(key, &stop)? {
+            Pace::Due => {}
+            Pace::Behind => continue,
+            Pace::Stopped => {
+                stopped = true;
+                break;
+            }
         }
         let n = keys.len();
         let k = opts.fixes_ahead;
@@ -144,6 +155,7 @@ pub fn replay(
         stopped = !pacer.finish(&stop, Some(END_IDLE), opts.linger, used)?;
     }
     stats.bad_prefixes = log.bad_prefixes();
+    stats.behind_clock = clock.skipped;
     log_exit(&stats, stopped, log.nmea_counts(), seq.peek());
     Ok(stats)
 }
@@ -152,7 +164,7 @@ pub fn replay(
 fn log_exit(stats: &ReplayStats, stopped: bool, c: &NmeaCounts, next_seq: u64) {
     info!(
         "replay exit{}: fixes={} fixes_without_time={} publish_errors={} lines={} used={} \
-         rejected={} bad_prefixes={} next_seq={}",
+         rejected={} bad_prefixes={} next_seq={} behind_clock={}",
         if stopped { " (stopped)" } else { "" },
         stats.fixes_published,
         stats.fixes_without_time,
@@ -162,5 +174,6 @@ fn log_exit(stats: &ReplayStats, stopped: bool, c: &NmeaCounts, next_seq: u64) {
         c.rejected.total(),
         stats.bad_prefixes,
         next_seq,
+        stats.behind_clock,
     );
 }

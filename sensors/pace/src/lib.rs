@@ -5,7 +5,9 @@
 //!
 //! - [`SpeedClock`]: a message stamped `t` is not published before
 //!   `(t - t_first) / speed` of wall time has passed since the first (speed 1: real
-//!   time, 20: twenty times faster, 0: no hold);
+//!   time, 20: twenty times faster, 0: no hold); or, with `--sync FILE`, by a drive
+//!   clock several replays share ([`drive_clock`]), so that their streams stay aligned
+//!   and a restarted replay resumes at the drive's current time;
 //! - [`PosePacer`]: back-pressure from `gpsdrd`. iceoryx2's services here overflow (the
 //!   oldest sample is dropped) rather than block a publisher, so a replay that runs
 //!   ahead of the daemon would lose samples. The pacer subscribes to
@@ -22,8 +24,12 @@
 //! The loops never wait on iceoryx2's node or a WaitSet (that would install iceoryx2's
 //! own SIGTERM handler): they sleep in short steps and watch the process's stop flag.
 
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+
+pub mod drive_clock;
+pub use drive_clock::{Anchor, AnchorError};
 
 use gpsdr_ipc_types::bus::{PortOpenError, SubscribeReceiveError};
 use gpsdr_ipc_types::services::FUSION_POSE;
@@ -61,15 +67,35 @@ pub fn wait_until(stop: &AtomicBool, mut ready: impl FnMut() -> bool) -> bool {
 
 /// Holds a replay to `speed` times real time on the data clock.
 ///
-/// A replay held up for longer than [`SpeedClock::MAX_LAG`] (by the pacer, or a
-/// scheduler stall) does not catch up in a burst, which would overflow the pose
-/// subscribers: the schedule restarts from the late message.
+/// Paced from its own start ([`SpeedClock::new`]), a replay held up for longer than
+/// [`SpeedClock::MAX_LAG`] (by the pacer, or a scheduler stall) does not catch up in a
+/// burst, which would overflow the pose subscribers: the schedule restarts from the late
+/// message. Paced by a shared drive clock ([`SpeedClock::synced`], `--sync FILE`), the
+/// schedule never moves, so that replays stay aligned with each other: a message up to
+/// [`SpeedClock::MAX_CATCH_UP`] late is published at once, a later one is skipped
+/// (a replay restarted mid-drive resumes at the drive's current time).
 #[derive(Debug)]
 pub struct SpeedClock {
     speed: f64,
     start: Option<(Instant, i64)>,
-    /// Times the schedule restarted after a hold-up.
+    /// `--sync FILE`: joined at the first message.
+    sync: Option<PathBuf>,
+    anchor: Option<Anchor>,
+    /// Times the schedule restarted after a hold-up (own start only).
     pub restarts: u64,
+    /// Messages skipped as more than [`SpeedClock::MAX_CATCH_UP`] behind the drive clock.
+    pub skipped: u64,
+}
+
+/// What [`SpeedClock::hold`] decided for a message.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pace {
+    /// Publish it now.
+    Due,
+    /// The shared drive clock is past it: skip it.
+    Behind,
+    /// The stop flag was set.
+    Stopped,
 }
 
 impl SpeedClock {
@@ -82,18 +108,41 @@ impl SpeedClock {
                 0.0
             },
             start: None,
+            sync: None,
+            anchor: None,
             restarts: 0,
+            skipped: 0,
         }
     }
 
-    /// The most a replay may run behind its schedule before the schedule restarts.
+    /// The same paced by the drive clock in `sync` ([`Anchor::join`]; `speed` above 0).
+    pub fn synced(speed: f64, sync: PathBuf) -> Self {
+        SpeedClock {
+            sync: Some(sync),
+            ..SpeedClock::new(speed)
+        }
+    }
+
+    /// The most a replay on its own start may run behind its schedule before the
+    /// schedule restarts.
     pub const MAX_LAG: Duration = Duration::from_millis(100);
+
+    /// The most a replay on a shared drive clock catches up (publishing at once); what is
+    /// later than this is skipped. Above the stalls a loaded machine gives (tens of ms),
+    /// below a stopped or restarted process's gap (seconds).
+    pub const MAX_CATCH_UP: Duration = Duration::from_secs(1);
 
     pub fn speed(&self) -> f64 {
         self.speed
     }
 
-    /// How long from now until the message stamped `t_ns` is due (the first is due at once).
+    /// The shared drive clock, once joined.
+    pub fn anchor(&self) -> Option<&Anchor> {
+        self.anchor.as_ref()
+    }
+
+    /// How long from now until the message stamped `t_ns` is due (the first is due at
+    /// once), on the replay's own start.
     pub fn due_in(&mut self, t_ns: i64) -> Duration {
         if self.speed <= 0.0 {
             return Duration::ZERO;
@@ -110,10 +159,30 @@ impl SpeedClock {
         due.saturating_sub(elapsed)
     }
 
-    /// Sleeps until `t_ns` is due; false if `stop` was set.
-    pub fn hold(&mut self, t_ns: i64, stop: &AtomicBool) -> bool {
-        let d = self.due_in(t_ns);
-        d.is_zero() || sleep_unless_stopped(d, stop)
+    /// Sleeps until `t_ns` is due; on a shared drive clock, says to skip a message
+    /// already too late. Fails only when the drive clock's file cannot be joined.
+    pub fn hold(&mut self, t_ns: i64, stop: &AtomicBool) -> Result<Pace, AnchorError> {
+        let slept = |d: Duration| {
+            if d.is_zero() || sleep_unless_stopped(d, stop) {
+                Pace::Due
+            } else {
+                Pace::Stopped
+            }
+        };
+        let Some(path) = self.sync.as_ref().filter(|_| self.speed > 0.0) else {
+            let d = self.due_in(t_ns);
+            return Ok(slept(d));
+        };
+        let anchor = match self.anchor {
+            Some(a) => a,
+            None => *self.anchor.insert(Anchor::join(path, self.speed, t_ns)?),
+        };
+        let late = anchor.late_by_ns(t_ns);
+        if late > Self::MAX_CATCH_UP.as_nanos() as i64 {
+            self.skipped += 1;
+            return Ok(Pace::Behind);
+        }
+        Ok(slept(Duration::from_nanos((-late).max(0) as u64)))
     }
 }
 
@@ -274,5 +343,37 @@ pub fn parse_seconds(s: &str) -> Result<f64, String> {
         Ok(v)
     } else {
         Err("seconds must be > 0 and <= 3600".into())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn on_a_shared_clock_a_message_far_behind_is_skipped_and_one_due_now_is_sent() {
+        let d = std::env::temp_dir().join(format!("gpsdr-pace-hold-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let path = d.join("clock");
+        // A drive clock that started 10 s ago at speed 2: stamp 0 was due then, stamp
+        // 20 s is due now.
+        let wall = unix_ns() - 10_000_000_000;
+        std::fs::write(&path, format!("2 {wall} 0\n")).unwrap();
+        let stop = AtomicBool::new(false);
+        let mut c = SpeedClock::synced(2.0, path);
+        assert_eq!(c.hold(0, &stop).unwrap(), Pace::Behind);
+        assert_eq!(c.hold(5_000_000_000, &stop).unwrap(), Pace::Behind);
+        let t = Instant::now();
+        assert_eq!(c.hold(20_200_000_000, &stop).unwrap(), Pace::Due);
+        let waited = t.elapsed();
+        assert!(waited >= Duration::from_millis(50), "{waited:?}");
+        assert_eq!(c.skipped, 2);
+        assert_eq!(c.restarts, 0, "a shared clock's schedule never moves");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    fn unix_ns() -> i64 {
+        let d = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH);
+        d.unwrap().as_nanos() as i64
     }
 }

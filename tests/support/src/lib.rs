@@ -23,7 +23,9 @@ pub use bus::TestBus;
 pub use exes::{built_exe, target_dir, workspace_exe, workspace_exes};
 pub use lines::{field, first_line_containing, num, wait_for_line};
 pub use proc::{Proc, signal};
-pub use replays::{can_replay, gps_replay, sensor_replays};
+pub use replays::{
+    can_replay, can_replay_cmd, gps_replay, gps_replay_cmd, sensor_replays, synced_replays,
+};
 
 use std::path::{Path, PathBuf};
 

@@ -13,7 +13,7 @@
 //! `gyro_seq` (one sequence over the wheel and gyro services), so nothing overflows.
 
 use std::fs::File;
-use std::io::BufReader;
+use std::io::{BufReader, Seek, SeekFrom};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -21,11 +21,11 @@ use std::time::Duration;
 
 use anyhow::Context;
 use gpsdr_decode::can_monitor::MonitorCounts;
-use gpsdr_decode::candump::CandumpReader;
+use gpsdr_decode::candump::{CandumpReader, offset_at_or_after};
 use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::PoseV1;
 use gpsdr_pace::{Pace, PosePacer, SpeedClock, wait_until};
-use gpsdr_units::time::Span;
+use gpsdr_units::time::{MonoTime, Span};
 use tracing::info;
 
 use crate::{CanFrame, Config, Counts, Decoder, Out, Publishers, load_mapping};
@@ -74,8 +74,9 @@ pub fn replay(
         cfg.source_instance,
         Span::from_duration(cfg.gear_hold),
     );
-    let file = File::open(&opts.path)
+    let mut file = File::open(&opts.path)
         .with_context(|| format!("opening the replay log {}", opts.path.display()))?;
+    join_drive_under_way(&mut file, opts)?;
     let mut log = CandumpReader::new(BufReader::with_capacity(1 << 16, file));
     let mut out = Publishers::open(bus)?;
     let mut pacer = PosePacer::new(bus, opts.pose_timeout, opts.speed)?;
@@ -144,6 +145,34 @@ pub fn replay(
     st.behind_clock = clock.skipped;
     log_exit(&st, stopped, &dec.monitor_counts(), out.next_seq());
     Ok(st)
+}
+
+/// Joining a drive clock that already runs (a replay restarted mid-drive): starts
+/// reading the log just before what is still to be sent, instead of reading (and
+/// skipping) hours of it.
+fn join_drive_under_way(file: &mut File, opts: &ReplayOptions) -> anyhow::Result<()> {
+    let Some(path) = opts
+        .sync
+        .as_ref()
+        .filter(|p| p.exists() && opts.speed > 0.0)
+    else {
+        return Ok(());
+    };
+    let anchor = gpsdr_pace::Anchor::read(path)?;
+    // What is later than the catch-up limit is skipped anyway; a second of drive more
+    // lets the decoder see each message once before it is due.
+    let keep = SpeedClock::MAX_CATCH_UP.as_secs_f64() * anchor.speed + 1.0;
+    let from = anchor.log_ns_now() - (keep * 1e9) as i64;
+    let off =
+        offset_at_or_after(file, MonoTime::from_ns(from)).context("seeking in the replay log")?;
+    file.seek(SeekFrom::Start(off))
+        .context("seeking in the replay log")?;
+    info!(
+        offset = off,
+        log_s = from as f64 * 1e-9,
+        "joining the drive clock under way"
+    );
+    Ok(())
 }
 
 /// The replay's exit line.

@@ -9,7 +9,7 @@
 //!
 //! Stamps are kept in integer nanoseconds: `(46408.584930)` is exactly 46408584930000 ns.
 
-use std::io::{self, BufRead, Write};
+use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom, Write};
 
 use gpsdr_units::time::MonoTime;
 use thiserror::Error;
@@ -236,6 +236,47 @@ fn parse_stamp(s: &[u8]) -> Option<MonoTime> {
     Some(MonoTime::from_ns(ns))
 }
 
+/// The byte offset of a line start in a candump log (stamps in order) at most a few
+/// kilobytes before the first record stamped at or after `t`: a binary search over the file's
+/// bytes, reading a few lines at each probe, so that a replay joining a long drive
+/// mid-way starts at once instead of reading hours of log. Bad lines near a probe are
+/// passed over; 0 when the log starts at or after `t`.
+pub fn offset_at_or_after<F: Read + Seek>(f: &mut F, t: MonoTime) -> io::Result<u64> {
+    let len = f.seek(SeekFrom::End(0))?;
+    // The first line start at or after `pos`, and the stamp of the first record from
+    // there (None: no record before the end).
+    let mut probe = |pos: u64| -> io::Result<(u64, Option<MonoTime>)> {
+        f.seek(SeekFrom::Start(pos))?;
+        let mut r = BufReader::with_capacity(4096, &mut *f);
+        let mut line = Vec::with_capacity(128);
+        let mut at = pos;
+        if pos > 0 {
+            at += r.read_until(b'\n', &mut line)? as u64; // the rest of a cut line
+        }
+        let start = at;
+        for _ in 0..64 {
+            line.clear();
+            let n = r.read_until(b'\n', &mut line)?;
+            if n == 0 {
+                break;
+            }
+            if let Ok(Some(rec)) = parse_line(&line) {
+                return Ok((start, Some(rec.t)));
+            }
+        }
+        Ok((start, None))
+    };
+    let (mut lo, mut hi) = (0u64, len);
+    while hi - lo > 4096 {
+        let mid = lo + (hi - lo) / 2;
+        match probe(mid)? {
+            (_, Some(s)) if s < t => lo = mid,
+            _ => hi = mid,
+        }
+    }
+    Ok(if lo == 0 { 0 } else { probe(lo)?.0 })
+}
+
 /// Reads records from any `BufRead`, skipping comments and counting rejects.
 pub struct CandumpReader<R> {
     inner: R,
@@ -455,5 +496,28 @@ mod tests {
                 rejected: 0
             }
         );
+    }
+
+    #[test]
+    fn a_long_log_is_entered_just_before_a_stamp() {
+        let mut text = String::from("# clock=drive\n");
+        for i in 0..20_000 {
+            if i == 7_000 {
+                text.push_str("garbled line\n");
+            }
+            text.push_str(&format!("({:.6}) can0 220#00112233\n", i as f64 * 0.01));
+        }
+        let mut f = std::io::Cursor::new(text.into_bytes());
+        let at = |f: &mut std::io::Cursor<Vec<u8>>, s: f64| {
+            let off = offset_at_or_after(f, MonoTime::from_ns((s * 1e9) as i64)).unwrap();
+            f.seek(SeekFrom::Start(off)).unwrap();
+            let mut r = CandumpReader::new(BufReader::new(&mut *f));
+            r.read_record().unwrap().unwrap().t.as_ns() as f64 * 1e-9
+        };
+        let first = at(&mut f, 70.0);
+        assert!(first <= 70.0 && first > 69.0, "{first}");
+        assert_eq!(at(&mut f, -5.0), 0.0, "before the log: its start");
+        let last = at(&mut f, 1e6);
+        assert!(last > 198.0, "after the log: its last lines ({last})");
     }
 }

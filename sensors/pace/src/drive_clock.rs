@@ -114,6 +114,13 @@ impl Anchor {
         })
     }
 
+    /// The log stamp due now.
+    pub fn log_ns_now(&self) -> i64 {
+        let ahead = (now_unix_ns() - self.wall_unix_ns) as f64 * self.speed;
+        self.log_ns
+            .saturating_add(ahead.clamp(i64::MIN as f64, i64::MAX as f64) as i64)
+    }
+
     /// How far the wall clock is past the time `t_ns` is due (negative: still ahead).
     pub fn late_by_ns(&self, t_ns: i64) -> i64 {
         let due = self.wall_unix_ns as f64 + (t_ns as f64 - self.log_ns as f64) / self.speed;

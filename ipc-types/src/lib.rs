@@ -39,6 +39,7 @@ pub mod pose;
 pub mod services;
 pub mod shm_guard;
 pub mod status;
+pub mod waitset_loop;
 pub mod wheel;
 
 /// The iceoryx2 this crate is built against, for WaitSets and the like in its users.

@@ -23,6 +23,7 @@ import json
 import math
 import os
 import re
+import signal
 import sys
 import time
 
@@ -278,6 +279,25 @@ def main() -> int:
     listener = events.listener_builder().create()
     waitset = iox2.WaitSetBuilder.new().create(iox2.ServiceType.Ipc)
     guard = waitset.attach_deadline(listener, iox2.Duration.from_millis(deadline_ms))
+    # A stopped and continued process (Ctrl-Z and fg, SIGSTOP and SIGCONT) sees its wait
+    # interrupted, which iceoryx2 reports as Interrupt, as for SIGINT. Python's C-level
+    # handler writes each signal's number to the wake-up pipe at once (the Python handler
+    # would run only after the check): a SIGCONT there, and the wait resumes
+    # (docs/RELIABILITY.md, the soak). iceoryx2 installs its own handlers, SIGCONT's too,
+    # at the first wait: one wait first, then ours.
+    waitset.wait_and_process_with_timeout(iox2.Duration.from_millis(0))
+    wake_r, wake_w = os.pipe()
+    os.set_blocking(wake_r, False)
+    os.set_blocking(wake_w, False)
+    signal.set_wakeup_fd(wake_w)
+    signal.signal(signal.SIGCONT, lambda *_: None)
+
+    def continued() -> bool:
+        try:
+            return signal.SIGCONT in os.read(wake_r, 256)
+        except BlockingIOError:
+            return False
+
     print(f"gpsdr_pose: waiting on {service_name} ({msg_type.type_name()})", file=sys.stderr, flush=True)
 
     received = 0
@@ -291,6 +311,8 @@ def main() -> int:
             ids, result = waitset.wait_and_process_with_timeout(iox2.Duration.from_secs_f64(min(left, 1.0)))
         else:
             ids, result = waitset.wait_and_process()
+        if result == iox2.WaitSetRunResult.Interrupt and continued():
+            continue
         if result in (iox2.WaitSetRunResult.Interrupt, iox2.WaitSetRunResult.TerminationRequest):
             break
         if any(i.has_event_from(guard) for i in ids):

@@ -13,6 +13,7 @@ use gpsdr_daemon::service::{Inputs, Outputs, Service};
 use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::iceoryx2::prelude::*;
 use gpsdr_ipc_types::iceoryx2::waitset::WaitSetRunResult;
+use gpsdr_ipc_types::waitset_loop::wait_and_process_until_signal;
 use gpsdr_process::{Notifier, ProcessArgs, init_logging, load_config};
 use iceoryx2_bb_posix::signal::SignalHandler;
 use tracing::info;
@@ -78,7 +79,7 @@ fn main() -> anyhow::Result<()> {
     notifier.ready("fusing");
 
     let mut failure = None;
-    let result = waitset.wait_and_process(|id| {
+    let result = wait_and_process_until_signal(&waitset, |id| {
         notifier.main_loop_tick();
         let gone = inputs.sources_gone([
             id.has_event_from(&g_gyro),

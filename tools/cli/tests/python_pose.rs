@@ -116,6 +116,11 @@ fn the_python_reader_prints_the_poses_gpsdr_sub_prints_from_a_live_gpsdrd() {
     let mut c = bus.cmd(&py);
     c.arg(script()).args(["--format", "json"]);
     let reader = Recorder::start(c, "gpsdr_pose: waiting on gpsdr/fusion/pose");
+    // Stopped and continued (Ctrl-Z, fg) before the drive, it reads on: the wait's EINTR
+    // is not a SIGINT.
+    gpsdr_test_support::signal(reader.child.id(), "STOP");
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    gpsdr_test_support::signal(reader.child.id(), "CONT");
     // The status with the noise learnt, by both readers.
     let mut c = bus.cmd(&py);
     c.arg(script())

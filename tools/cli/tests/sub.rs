@@ -64,6 +64,20 @@ fn finish(child: Child) -> Output {
     out
 }
 
+/// Ctrl-Z and `fg` (SIGSTOP, SIGCONT) do not end it: the wait's EINTR is not SIGINT.
+#[test]
+fn sub_stopped_and_continued_goes_on_printing() {
+    let bus = TestBus::new("sigcont");
+    let sub = start_sub(&bus, &["fusion/pose", "--format", "json", "-n", "5"]);
+    signal(sub.id(), "STOP");
+    std::thread::sleep(Duration::from_millis(200));
+    signal(sub.id(), "CONT");
+    std::thread::sleep(Duration::from_millis(200));
+    publish(&bus, 5);
+    let out = finish(sub);
+    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 5);
+}
+
 #[test]
 fn sub_prints_every_published_pose_as_json_field_by_field() {
     let bus = TestBus::new("json");

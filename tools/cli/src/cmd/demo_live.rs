@@ -13,6 +13,7 @@ use gpsdr_fusion::geodesy::{Geodetic, enu_offset};
 use gpsdr_ipc_types::iceoryx2::prelude::*;
 use gpsdr_ipc_types::pose::pose_valid;
 use gpsdr_ipc_types::services::FUSION_POSE;
+use gpsdr_ipc_types::waitset_loop::wait_and_process_until_signal;
 use gpsdr_ipc_types::{Bus, BusConfig, PoseV1};
 use gpsdr_replay::Outage;
 
@@ -323,7 +324,7 @@ pub fn run(r: &LiveRun<'_>) -> anyhow::Result<LiveResult> {
     // A terminal gets one line, rewritten; a log gets a line every 10 s of the drive.
     let tty = std::io::IsTerminal::is_terminal(&stdout);
     let mut next_log_s = 0.0;
-    let result = waitset.wait_and_process(|id| {
+    let result = wait_and_process_until_signal(&waitset, |id| {
         if id.has_event_from(&guard) {
             let _ = poses.take_events();
         }

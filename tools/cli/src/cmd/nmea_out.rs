@@ -8,6 +8,7 @@ use clap::{Args, ValueEnum};
 use gpsdr_ipc_types::bus::Bus;
 use gpsdr_ipc_types::iceoryx2::prelude::*;
 use gpsdr_ipc_types::iceoryx2::waitset::WaitSetRunResult;
+use gpsdr_ipc_types::waitset_loop::wait_and_process_until_signal;
 use gpsdr_ipc_types::{BusConfig, GpsFixV1, PoseV1, TopicSubscriber, services};
 
 use crate::nmea::epoch::{self, Cadence, EpochOptions, ReceiverInfo, RmcStatusInDr};
@@ -244,9 +245,8 @@ pub fn run(bus: &BusConfig, args: &NmeaOutArgs) -> anyhow::Result<()> {
             }
         }
     };
-    let result = waitset
-        .wait_and_process(&mut on_wake)
-        .context("waiting on the WaitSet")?;
+    let result =
+        wait_and_process_until_signal(&waitset, &mut on_wake).context("waiting on the WaitSet")?;
     let c = &w.counts;
     eprintln!(
         "gpsdr nmea-out: exit ({}): poses {}, epochs written {}, dropped {}, bytes from the reader {}",

@@ -9,6 +9,7 @@ use gpsdr_ipc_types::bus::Bus;
 use gpsdr_ipc_types::iceoryx2::prelude::*;
 use gpsdr_ipc_types::iceoryx2::waitset::WaitSetRunResult;
 use gpsdr_ipc_types::services::{self, Topic};
+use gpsdr_ipc_types::waitset_loop;
 use gpsdr_ipc_types::{BusConfig, Message, ServiceId};
 
 use crate::render::{self, Format};
@@ -182,9 +183,10 @@ fn subscribe<T: Message>(bus: &Bus, topic: Topic<T>, args: &SubArgs) -> anyhow::
         if let Some(e) = failure.take() {
             return Err(e);
         }
-        match result {
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => break,
-            WaitSetRunResult::StopRequest | WaitSetRunResult::AllEventsHandled => {}
+        // An interrupt by SIGCONT (after Ctrl-Z) or another signal: wait again.
+        match waitset_loop::resolve(result) {
+            Some(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break,
+            Some(WaitSetRunResult::StopRequest | WaitSetRunResult::AllEventsHandled) | None => {}
         }
         if stdout_closed {
             break;

@@ -19,6 +19,7 @@ use anyhow::Context;
 use clap::Args;
 use gpsdr_ipc_types::BusConfig;
 use gpsdr_ipc_types::iceoryx2::prelude::*;
+use gpsdr_ipc_types::waitset_loop::wait_and_process_until_signal;
 use gpsdr_replay::Outage;
 
 pub use hub::Hub;
@@ -119,15 +120,14 @@ pub fn wait_for_signal(mut check: impl FnMut() -> anyhow::Result<()>) -> anyhow:
         .context("attaching the interval")?;
     let mut failure = None;
     // Whatever ended the wait (a signal, or a stop), the view ends.
-    waitset
-        .wait_and_process(|_| match check() {
-            Ok(()) => CallbackProgression::Continue,
-            Err(e) => {
-                failure = Some(e);
-                CallbackProgression::Stop
-            }
-        })
-        .context("waiting on the WaitSet")?;
+    wait_and_process_until_signal(&waitset, |_| match check() {
+        Ok(()) => CallbackProgression::Continue,
+        Err(e) => {
+            failure = Some(e);
+            CallbackProgression::Stop
+        }
+    })
+    .context("waiting on the WaitSet")?;
     if let Some(e) = failure {
         return Err(e);
     }

@@ -8,6 +8,7 @@ use std::time::Duration;
 use anyhow::Context;
 use gpsdr_ipc_types::iceoryx2::prelude::*;
 use gpsdr_ipc_types::services::{FUSION_POSE, FUSION_STATUS, FUSION_STATUS_V2};
+use gpsdr_ipc_types::waitset_loop::wait_and_process_until_signal;
 use gpsdr_ipc_types::{Bus, BusConfig, Message, PoseV1, StatusV1, StatusV2, TopicSubscriber};
 use serde_json::{Value, json};
 
@@ -88,22 +89,21 @@ impl BusReader {
             .context("attaching the stop check")?;
         let mut failure = None;
         // Whatever ended the wait (a signal, or a stop), the view ends.
-        waitset
-            .wait_and_process(|_id| {
-                // iceoryx2 coalesces events; every wake-up drains every queue.
-                let _ = poses.take_events();
-                let _ = status.take_events();
-                let _ = status_v2.take_events();
-                let ok = drain(poses, &mut failure, |p| hub.offer_pose(p))
-                    && drain(status_v2, &mut failure, |s| hub.offer_status_v2(s))
-                    && drain(status, &mut failure, |s| hub.offer_status_v1(s));
-                if !ok || stop.load(Ordering::Acquire) {
-                    CallbackProgression::Stop
-                } else {
-                    CallbackProgression::Continue
-                }
-            })
-            .context("waiting on the WaitSet")?;
+        wait_and_process_until_signal(&waitset, |_id| {
+            // iceoryx2 coalesces events; every wake-up drains every queue.
+            let _ = poses.take_events();
+            let _ = status.take_events();
+            let _ = status_v2.take_events();
+            let ok = drain(poses, &mut failure, |p| hub.offer_pose(p))
+                && drain(status_v2, &mut failure, |s| hub.offer_status_v2(s))
+                && drain(status, &mut failure, |s| hub.offer_status_v1(s));
+            if !ok || stop.load(Ordering::Acquire) {
+                CallbackProgression::Stop
+            } else {
+                CallbackProgression::Continue
+            }
+        })
+        .context("waiting on the WaitSet")?;
         if let Some(e) = failure {
             return Err(e.context("receiving from the bus"));
         }

@@ -24,6 +24,7 @@ use gpsdr_decode::can_monitor::MonitorCounts;
 use gpsdr_decode::candump::{CandumpReader, offset_at_or_after};
 use gpsdr_ipc_types::Bus;
 use gpsdr_ipc_types::PoseV1;
+use gpsdr_ipc_types::clock::monotonic_now;
 use gpsdr_pace::{Pace, PosePacer, SpeedClock, wait_until};
 use gpsdr_units::time::{MonoTime, Span};
 use tracing::info;
@@ -95,6 +96,11 @@ pub fn replay(
     if !wait_until(&stop, || out.subscribed()) {
         return Ok(st);
     }
+    // A pose made from this process's gyro samples: published after it started. A
+    // restarted replay numbers its messages from 0 again, and a pose of the previous
+    // one's (a higher `gyro_seq`) would hold nothing back.
+    let started_ns = monotonic_now().as_ns();
+    let ours = move |p: &PoseV1| p.gyro_t_publish_ns >= started_ns;
     let c = &mut st.counts;
     let mut outs = Vec::new();
     let mut last_gyro_seq: Option<u64> = None;
@@ -126,7 +132,7 @@ pub fn replay(
             }
             let s = out.next_seq();
             let w = opts.window;
-            if s >= w && !pacer.until(&stop, |p| s <= p.gyro_seq + w)? {
+            if s >= w && !pacer.until(&stop, |p| ours(p) && s <= p.gyro_seq + w)? {
                 stopped = true;
                 break 'log;
             }
@@ -138,7 +144,7 @@ pub fn replay(
     }
     if !stopped {
         // Stay until the daemon has used the last gyro sample, then a little longer.
-        let used = last_gyro_seq.map(|last| move |p: &PoseV1| p.gyro_seq >= last);
+        let used = last_gyro_seq.map(|last| move |p: &PoseV1| ours(p) && p.gyro_seq >= last);
         stopped = !pacer.finish(&stop, None, opts.linger, used)?;
     }
     st.rejected_lines = log.counts().rejected;
@@ -159,10 +165,9 @@ fn join_drive_under_way(file: &mut File, opts: &ReplayOptions) -> anyhow::Result
         return Ok(());
     };
     let anchor = gpsdr_pace::Anchor::read(path)?;
-    // What is later than the catch-up limit is skipped anyway; a second of drive more
-    // lets the decoder see each message once before it is due.
-    let keep = SpeedClock::MAX_CATCH_UP.as_secs_f64() * anchor.speed + 1.0;
-    let from = anchor.log_ns_now() - (keep * 1e9) as i64;
+    // What is due before the first message sent is skipped anyway; a second of drive
+    // before now lets the decoder see a few frames first.
+    let from = anchor.log_ns_now() - 1_000_000_000;
     let off =
         offset_at_or_after(file, MonoTime::from_ns(from)).context("seeking in the replay log")?;
     file.seek(SeekFrom::Start(off))

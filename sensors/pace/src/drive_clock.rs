@@ -44,7 +44,8 @@ pub enum AnchorError {
     Speed { path: PathBuf, file: f64, ours: f64 },
 }
 
-fn now_unix_ns() -> i64 {
+/// `CLOCK_REALTIME` now, nanoseconds since the Unix epoch.
+pub fn now_unix_ns() -> i64 {
     let d = SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .unwrap_or_default();
@@ -121,10 +122,15 @@ impl Anchor {
             .saturating_add(ahead.clamp(i64::MIN as f64, i64::MAX as f64) as i64)
     }
 
+    /// When the log stamp `t_ns` is due (`CLOCK_REALTIME`, ns since the Unix epoch).
+    pub fn due_unix_ns(&self, t_ns: i64) -> i64 {
+        let due = self.wall_unix_ns as f64 + (t_ns as f64 - self.log_ns as f64) / self.speed;
+        due.clamp(i64::MIN as f64, i64::MAX as f64) as i64
+    }
+
     /// How far the wall clock is past the time `t_ns` is due (negative: still ahead).
     pub fn late_by_ns(&self, t_ns: i64) -> i64 {
-        let due = self.wall_unix_ns as f64 + (t_ns as f64 - self.log_ns as f64) / self.speed;
-        now_unix_ns() - due.clamp(i64::MIN as f64, i64::MAX as f64) as i64
+        now_unix_ns() - self.due_unix_ns(t_ns)
     }
 }
 

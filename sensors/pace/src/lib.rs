@@ -71,9 +71,12 @@ pub fn wait_until(stop: &AtomicBool, mut ready: impl FnMut() -> bool) -> bool {
 /// [`SpeedClock::MAX_LAG`] (by the pacer, or a scheduler stall) does not catch up in a
 /// burst, which would overflow the pose subscribers: the schedule restarts from the late
 /// message. Paced by a shared drive clock ([`SpeedClock::synced`], `--sync FILE`), the
-/// schedule never moves, so that replays stay aligned with each other: a message up to
-/// [`SpeedClock::MAX_CATCH_UP`] late is published at once, a later one is skipped
-/// (a replay restarted mid-drive resumes at the drive's current time).
+/// schedule never moves, so that replays stay aligned with each other: a replay held up
+/// by up to [`SpeedClock::MAX_CATCH_UP`] catches up at [`SpeedClock::CATCH_UP_RATE`]
+/// times its speed (not in a burst, which would overflow the daemon's and the
+/// subscribers' queues), a message later than that is skipped, and so is every message
+/// already due before the first one sent (a replay restarted mid-drive resumes at the
+/// drive's current time, it does not replay the past).
 #[derive(Debug)]
 pub struct SpeedClock {
     speed: f64,
@@ -81,6 +84,8 @@ pub struct SpeedClock {
     /// `--sync FILE`: joined at the first message.
     sync: Option<PathBuf>,
     anchor: Option<Anchor>,
+    /// On a shared clock: the last message sent, (stamp, when it was sent).
+    last_sent: Option<(i64, i64)>,
     /// Times the schedule restarted after a hold-up (own start only).
     pub restarts: u64,
     /// Messages skipped as more than [`SpeedClock::MAX_CATCH_UP`] behind the drive clock.
@@ -110,6 +115,7 @@ impl SpeedClock {
             start: None,
             sync: None,
             anchor: None,
+            last_sent: None,
             restarts: 0,
             skipped: 0,
         }
@@ -131,6 +137,9 @@ impl SpeedClock {
     /// later than this is skipped. Above the stalls a loaded machine gives (tens of ms),
     /// below a stopped or restarted process's gap (seconds).
     pub const MAX_CATCH_UP: Duration = Duration::from_secs(1);
+
+    /// How much faster than its speed a replay on a shared clock catches up.
+    pub const CATCH_UP_RATE: f64 = 2.0;
 
     pub fn speed(&self) -> f64 {
         self.speed
@@ -177,12 +186,27 @@ impl SpeedClock {
             Some(a) => a,
             None => *self.anchor.insert(Anchor::join(path, self.speed, t_ns)?),
         };
-        let late = anchor.late_by_ns(t_ns);
-        if late > Self::MAX_CATCH_UP.as_nanos() as i64 {
+        let now = drive_clock::now_unix_ns();
+        let on_time = anchor.due_unix_ns(t_ns);
+        let most_late = match self.last_sent {
+            None => 0,
+            Some(_) => Self::MAX_CATCH_UP.as_nanos() as i64,
+        };
+        if now - on_time > most_late {
             self.skipped += 1;
             return Ok(Pace::Behind);
         }
-        Ok(slept(Duration::from_nanos((-late).max(0) as u64)))
+        // Behind (a hold-up): no sooner after the previous message than the log's pace
+        // at the catch-up rate allows.
+        let due = match self.last_sent {
+            Some((t0, sent0)) => {
+                let step = (t_ns - t0) as f64 / (Self::CATCH_UP_RATE * self.speed);
+                on_time.max(sent0.saturating_add(step as i64))
+            }
+            None => on_time,
+        };
+        self.last_sent = Some((t_ns, due.max(now)));
+        Ok(slept(Duration::from_nanos((due - now).max(0) as u64)))
     }
 }
 
@@ -369,6 +393,33 @@ mod tests {
         assert!(waited >= Duration::from_millis(50), "{waited:?}");
         assert_eq!(c.skipped, 2);
         assert_eq!(c.restarts, 0, "a shared clock's schedule never moves");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn on_a_shared_clock_a_replay_held_up_catches_up_at_twice_its_speed() {
+        let d = std::env::temp_dir().join(format!("gpsdr-pace-catch-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let path = d.join("clock");
+        // Speed 1; stamp 0 due 50 ms from now.
+        std::fs::write(&path, format!("1 {} 0\n", unix_ns() + 50_000_000)).unwrap();
+        let stop = AtomicBool::new(false);
+        let mut c = SpeedClock::synced(1.0, path);
+        assert_eq!(c.hold(0, &stop).unwrap(), Pace::Due);
+        // Held up for 400 ms: the messages of those 400 ms of log come at 2x, in 200 ms.
+        std::thread::sleep(Duration::from_millis(400));
+        let t = Instant::now();
+        for k in 1..=40 {
+            assert_eq!(c.hold(k * 10_000_000, &stop).unwrap(), Pace::Due);
+        }
+        // Not in a burst (at once) and not at the log's own pace (390 ms); the upper
+        // bound leaves a loaded machine's oversleeping its room.
+        let took = t.elapsed();
+        assert!(
+            took >= Duration::from_millis(180) && took < Duration::from_secs(1),
+            "{took:?}"
+        );
+        assert_eq!(c.skipped, 0);
         let _ = std::fs::remove_dir_all(&d);
     }
 

@@ -116,7 +116,8 @@ def run_checks(soak):
     g = soak.gyro_check
     checks = [check("every gyro sample published while gpsdrd ran has a pose",
                     g.missing == 0 and g.checked > 0, checked=g.checked, missing=g.missing,
-                    examples=g.examples, published_while_gpsdrd_down_or_stopped=g.not_running)]
+                    examples=g.examples, published_while_gpsdrd_down_or_stopped=g.not_running,
+                    pose_lost_by_the_recorder=g.not_seen)]
     lives = [{"poses_published": s.get("poses_published"),
               "gyro_received": s.get("gyro", {}).get("received")} for s in soak.status.lives]
     short = [l for l in lives if (l["poses_published"] or 0) < (l["gyro_received"] or 0) - POSE_QUEUE]

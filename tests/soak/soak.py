@@ -66,7 +66,7 @@ def iox_files(root, prefix):
 
 
 def chain_drive(a, drive_dir):
-    hours = a.minutes * a.speed / 60.0 + 0.05
+    hours = (a.minutes * 60 + 10) * a.speed / 3600.0
     info = os.path.join(drive_dir, "chain.txt")
     if os.path.exists(info):
         have = dict(l.split() for l in open(info))
@@ -367,7 +367,9 @@ def main():
                              os.path.join(a.bin, exe))
     for what, path in (("--python", a.python), ("--gpsd", a.gpsd)):
         if not os.access(path, os.X_OK):
-            raise SystemExit("soak: %s %s not found (tests/run installs both)" % (what, path))
+            # Exit status 2: cannot run here (tests/run: a named skip).
+            print("soak: %s %s not found (tests/run installs both)" % (what, path), file=sys.stderr)
+            sys.exit(2)
     Soak(a).run()
 
 

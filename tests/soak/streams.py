@@ -101,6 +101,7 @@ class PoseRecorder(SeqStream):
         self.csv = Csv(["header.seq", "header.t_valid_ns", "gyro_t_publish_ns"])
         self.by_t_valid = {}  # t_valid_ns -> arrival (recent ones)
         self.drive_gaps = []  # (arrival, gap_s) where consecutive poses are > 0.3 s apart
+        self.lost_spans = []  # (t_valid_ns, t_valid_ns) between which it lost poses
         self.last_t_valid = None
         self.last_gyro_publish_s = 0.0
         # (gyro publish time, arrival) of the first pose after the gyro stream paused
@@ -111,8 +112,13 @@ class PoseRecorder(SeqStream):
         r = self.csv.row(line)
         if r is None:
             return
+        gaps = len(self.gaps)
         self.on_seq(t, r["header.seq"], life)
         tv = r["header.t_valid_ns"]
+        if len(self.gaps) > gaps and self.last_t_valid is not None:
+            # Poses this recorder lost: their gyro samples cannot be looked up.
+            with self.lock:
+                self.lost_spans.append((self.last_t_valid, tv))
         with self.lock:
             self.by_t_valid[tv] = t
         if self.last_t_valid is not None and tv - self.last_t_valid > 300_000_000:
@@ -126,6 +132,11 @@ class PoseRecorder(SeqStream):
     def has(self, t_valid_ns):
         with self.lock:
             return t_valid_ns in self.by_t_valid
+
+    def lost(self, t_valid_ns):
+        """Whether the pose of `t_valid_ns` fell in a gap of this recorder's own."""
+        with self.lock:
+            return any(a < t_valid_ns < b for a, b in self.lost_spans[-50:])
 
     def prune(self, older_than):
         with self.lock:
@@ -167,6 +178,7 @@ class GyroCheck:
         self.missing = 0
         self.examples = []
         self.not_running = 0  # published while gpsdrd was down or stopped (not judged)
+        self.not_seen = 0  # their pose lost by the recorder itself (judged there)
 
     def run(self, now):
         while True:
@@ -176,6 +188,9 @@ class GyroCheck:
                 p, tv = self.gyro.recent.popleft()
             if not self.daemon_up(p):
                 self.not_running += 1
+                continue
+            if self.recorder.lost(tv):
+                self.not_seen += 1
                 continue
             self.checked += 1
             if not self.recorder.has(tv):

@@ -10,7 +10,8 @@
 //! The anchor says which wall-clock instant (`CLOCK_REALTIME`, the one clock processes
 //! share) a log stamp is due at. The first replay to start writes it: its first
 //! message's stamp, due [`START_DELAY`] from now, so that a second replay starting up
-//! within that time is on schedule from its first message. The others, and a replay
+//! within that time is on schedule from its first message (one starting later skips what
+//! is already due). The others, and a replay
 //! restarted later, read it: a restarted replay resumes at the drive's current time.
 
 use std::fs;
@@ -18,8 +19,10 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
-/// How far in the future the first replay puts the drive's start.
-pub const START_DELAY: Duration = Duration::from_secs(1);
+/// How far in the future the first replay puts the drive's start: the others may take
+/// this long to start up and still send their first message on time (a debug gpsdr-can
+/// reading its DBC on a loaded 2-core machine took over 1 s).
+pub const START_DELAY: Duration = Duration::from_secs(3);
 
 /// A log stamp and the wall-clock time it is due at, for one speed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -151,7 +154,7 @@ mod tests {
         let a = Anchor::join(&p, 5.0, 1_000).unwrap();
         let b = Anchor::join(&p, 5.0, 9_999_000).unwrap();
         assert_eq!(a, b, "the second joins the first's clock");
-        // Its first stamp is due a second from now: not late yet.
+        // Its first stamp is due seconds from now: not late yet.
         assert!(a.late_by_ns(1_000) < 0);
         // A stamp 10 s of drive later at speed 5 is due 2 s after that.
         let d = a.late_by_ns(1_000) - a.late_by_ns(10_000_001_000);

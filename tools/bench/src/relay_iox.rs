@@ -6,6 +6,7 @@ use std::io::Write;
 
 use anyhow::{Result, anyhow};
 use gpsdr_ipc_types::services::{CAN_GYRO, CAN_WHEEL, FUSION_POSE, GPS_FIX};
+use gpsdr_ipc_types::waitset_loop::wait_and_process_until_signal;
 use gpsdr_ipc_types::{GpsFixV1, GyroSampleV1, PoseV1, WheelSampleV1};
 use iceoryx2::prelude::*;
 
@@ -46,7 +47,7 @@ pub fn run(prefix: &str, root: &str) -> Result<()> {
     let mut failure = None;
     println!("ready");
     std::io::stdout().flush()?;
-    let result = waitset.wait_and_process(|id| {
+    let result = wait_and_process_until_signal(&waitset, |id| {
         let mut gone = false;
         if id.has_event_from(&g_wheel) {
             wheel.take_events();

@@ -11,6 +11,7 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use gpsdr_ipc_types::PoseV1;
 use gpsdr_ipc_types::services::FUSION_POSE;
+use gpsdr_ipc_types::waitset_loop::wait_and_process_until_signal;
 use gpsdr_ipc_types::zerocopy::FromBytes;
 use iceoryx2::prelude::*;
 
@@ -58,7 +59,7 @@ pub fn run_iox(
     let mut log: Vec<Record> = Vec::with_capacity(capacity);
     let mut failure = None;
     ready()?;
-    let result = waitset.wait_and_process(|id| {
+    let result = wait_and_process_until_signal(&waitset, |id| {
         if !id.has_event_from(&guard) {
             return CallbackProgression::Continue;
         }

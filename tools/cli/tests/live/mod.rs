@@ -10,7 +10,7 @@ use std::process::{Child, Command, Stdio};
 use std::thread::JoinHandle;
 
 pub use gpsdr_test_support::TestBus;
-use gpsdr_test_support::{is_ci, sensor_replays, wait_for_line, workspace_exes};
+use gpsdr_test_support::{is_ci, synced_replays, wait_for_line, workspace_exes};
 
 pub const GPSDR: &str = env!("CARGO_BIN_EXE_gpsdr");
 
@@ -112,8 +112,8 @@ impl Drive {
     pub fn start(bus: &TestBus, folder: &Path, speed: &str) -> Drive {
         let (gpsdrd, _, _) = daemon_exes();
         let cfg = bus.dir.join("gpsdrd.toml");
-        // The Hyundai's yaw rate comes on a 0.01 deg/s grid (ESP12). Replayed sensors
-        // publish ahead of the drive's clock: exact receive order, as `gpsdr replay`.
+        // The Hyundai's yaw rate comes on a 0.01 deg/s grid (ESP12). The default merge
+        // (arrival order), as a car's daemon runs.
         std::fs::write(
             &cfg,
             format!(
@@ -130,9 +130,11 @@ impl Drive {
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        // The real sensor processes replaying the folder's logs: GPS as fast as the
-        // poses take its fixes, CAN at `speed` (the pace).
-        let (can, gps) = sensor_replays(bus, folder, speed);
+        // The real sensor processes replaying the folder's logs at `speed` on one drive
+        // clock, as a car's sensors share one time. (GPS paced by the poses, `--speed 0`,
+        // ran up to 4 fixes ahead of the gyro, more than the core holds a fix for:
+        // docs/RELIABILITY.md, issue 30 item 3.)
+        let (can, gps) = synced_replays(bus, folder, speed, &bus.dir.join("drive.clock"));
         Drive {
             folder: folder.to_owned(),
             daemon,

@@ -30,6 +30,19 @@ struct Args {
     record: Option<PathBuf>,
 }
 
+/// iceoryx2's handler (installed once, above) catches SIGABRT too: it records the signal
+/// and returns. SIGABRT is what systemd's watchdog sends (`WatchdogSignal=`), so a stalled
+/// gpsdrd lived on until the SIGKILL `TimeoutAbortSec=` later (10 s in the shipped unit):
+/// the systemd VM measured 16 s from the stall to the new process instead of about 6
+/// (issue 31). SIGABRT ends the process again, as its default action.
+fn abort_is_fatal() {
+    // SAFETY: only the disposition of SIGABRT changes, to the default, before any thread
+    // starts; iceoryx2 never installs its handlers again.
+    unsafe {
+        libc::signal(libc::SIGABRT, libc::SIG_DFL);
+    }
+}
+
 fn main() -> anyhow::Result<()> {
     // iceoryx2 installs its SIGINT/SIGTERM handler on the first WaitSet wait; a SIGTERM
     // before it (start-up takes 100 ms to seconds on a loaded head unit: the calibration,
@@ -37,6 +50,7 @@ fn main() -> anyhow::Result<()> {
     // files left behind. Installed now, a signal from here on is kept, and the WaitSet's
     // first wait returns TerminationRequest: the normal shutdown (issue 30, item 4).
     let _ = SignalHandler::termination_requested();
+    abort_is_fatal();
     let Args {
         process: args,
         record,

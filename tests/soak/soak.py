@@ -137,9 +137,14 @@ class Soak:
                         on_line=self.streams["python"].on_line, ready_word="waiting on"),
             "gpsdrd": S("gpsdrd", [b("gpsdrd"), "--config", os.path.join(self.work, "gpsdrd.toml")],
                         ready_word="gpsdrd started"),
-            "nmea-out": S("nmea-out", [b("gpsdr"), "nmea-out", "--pty", pty]),
+            # gpsd as a hotplug setup runs it: no device on its command line; each (re)start
+            # of nmea-out tells it to read the new pseudo-terminal, readable by gpsd's
+            # group (gpsd reads hotplugged devices after dropping to user gpsd, group dialout).
+            "nmea-out": S("nmea-out", [b("gpsdr"), "nmea-out", "--pty", pty, "--pty-group",
+                                       "dialout", "--gpsd-control",
+                                       os.path.join(self.work, "gpsd.sock")]),
             "gpsd": S("gpsd", [self.a.gpsd, "-N", "-n", "-b", "-S", str(self.gpsd_port), "-F",
-                               os.path.join(self.work, "gpsd.sock"), pty]),
+                               os.path.join(self.work, "gpsd.sock")]),
             "gpsdr-gps": S("gpsdr-gps", [b("gpsdr-gps"), "--replay",
                                          os.path.join(self.drive, "gps.tnmea"), "--speed", speed,
                                          "--sync", self.clock]),
@@ -171,12 +176,12 @@ class Soak:
         s["gpsdrd"].start()
         if not s["gpsdrd"].wait_ready(30):
             raise SystemExit("soak: gpsdrd did not start (%s)" % s["gpsdrd"].log.name)
-        s["nmea-out"].start()
-        pty = os.path.join(self.work, "gps-out")
-        end = mono() + 10
-        while not os.path.exists(pty) and mono() < end:
-            time.sleep(0.05)
         s["gpsd"].start()
+        sock = os.path.join(self.work, "gpsd.sock")
+        end = mono() + 10
+        while not os.path.exists(sock) and mono() < end:
+            time.sleep(0.05)
+        s["nmea-out"].start()
         s["gpsdr-gps"].start()
         s["gpsdr-can"].start()
         self.t_start = mono()
@@ -201,7 +206,7 @@ class Soak:
                 e["gave_up"] = True
         if open_events or now < self.next_event:
             return
-        target = self.rng.choice(CHAOS_TARGETS)
+        target = self.rng.choice(self.a.targets)
         action = self.rng.choice(["kill", "stop"])
         svc = self.services[target]
         if not svc.alive():
@@ -351,6 +356,8 @@ def main():
     ap.add_argument("--speed", type=float, default=20.0, help="replay speed (default 20)")
     ap.add_argument("--seed", type=int, default=1, help="seed of the chaos and of the drive (default 1)")
     ap.add_argument("--chaos-every-s", type=float, default=60.0, help="mean seconds between chaos events (default 60)")
+    ap.add_argument("--targets", type=lambda v: v.split(","), default=CHAOS_TARGETS,
+                    help="the chaos targets, comma-separated (default: %s)" % ",".join(CHAOS_TARGETS))
     ap.add_argument("--restart-s", type=float, default=1.0, help="a killed process restarts after this (default 1: RestartSec)")
     ap.add_argument("--sample-every-s", type=float, default=10.0, help="resource and count samples (default 10)")
     ap.add_argument("--warmup-s", type=float, default=120.0,
@@ -361,6 +368,9 @@ def main():
     ap.add_argument("--gpsd", default="/usr/sbin/gpsd", help="gpsd (default /usr/sbin/gpsd)")
     ap.add_argument("--work", default=os.path.join(ROOT, "target/soak"), help="work folder (default target/soak)")
     a = ap.parse_args()
+    unknown = set(a.targets) - set(CHAOS_TARGETS)
+    if unknown:
+        ap.error("--targets: unknown %s (known: %s)" % (",".join(sorted(unknown)), ",".join(CHAOS_TARGETS)))
     for exe in ("gpsdr", "gpsdrd", "gpsdr-can", "gpsdr-gps"):
         if not os.access(os.path.join(a.bin, exe), os.X_OK):
             raise SystemExit("soak: %s not found: build it (cargo build --release) or give --bin" %

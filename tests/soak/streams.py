@@ -99,7 +99,8 @@ class PoseRecorder(SeqStream):
     def __init__(self, name):
         super().__init__(name)
         self.csv = Csv(["header.seq", "header.t_valid_ns", "gyro_t_publish_ns"])
-        self.by_t_valid = {}  # t_valid_ns -> arrival (recent ones)
+        self.by_t_valid = set()  # t_valid_ns of the recent poses
+        self.order = collections.deque()  # (arrival, t_valid_ns), oldest first, for pruning
         self.drive_gaps = []  # (arrival, gap_s) where consecutive poses are > 0.3 s apart
         self.lost_spans = []  # (t_valid_ns, t_valid_ns) between which it lost poses
         self.last_t_valid = None
@@ -120,7 +121,8 @@ class PoseRecorder(SeqStream):
             with self.lock:
                 self.lost_spans.append((self.last_t_valid, tv))
         with self.lock:
-            self.by_t_valid[tv] = t
+            self.by_t_valid.add(tv)
+            self.order.append((t, tv))
         if self.last_t_valid is not None and tv - self.last_t_valid > 300_000_000:
             self.drive_gaps.append((t, (tv - self.last_t_valid) * 1e-9))
         self.last_t_valid = tv
@@ -140,8 +142,8 @@ class PoseRecorder(SeqStream):
 
     def prune(self, older_than):
         with self.lock:
-            for k in [k for k, a in self.by_t_valid.items() if a < older_than]:
-                del self.by_t_valid[k]
+            while self.order and self.order[0][0] < older_than:
+                self.by_t_valid.discard(self.order.popleft()[1])
 
 
 class Stamps:

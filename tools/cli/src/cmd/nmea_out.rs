@@ -68,6 +68,12 @@ pub struct NmeaOutArgs {
     /// (docs/SECURITY.md); this process must be a member of the group
     #[arg(long, value_name = "GROUP", requires = "pty")]
     pub pty_group: Option<String>,
+    /// Once the pseudo-terminal exists, tell the gpsd whose control socket this is
+    /// (`gpsd -F SOCKET`) to read it, afresh: a gpsd started with LINK follows a
+    /// restarted nmea-out (a new pseudo-terminal) only so. Its answer is printed; no
+    /// gpsd there is a warning, not an error
+    #[arg(long, value_name = "SOCKET", requires = "pty")]
+    pub gpsd_control: Option<PathBuf>,
     /// Epochs per second, 1 to 10
     #[arg(long, value_name = "HZ", default_value_t = 1.0)]
     pub rate: f64,
@@ -184,6 +190,18 @@ impl EpochWriter {
 
 pub fn run(bus: &BusConfig, args: &NmeaOutArgs) -> anyhow::Result<()> {
     let port = open_port(args)?;
+    if let (Some(socket), Some(link)) = (&args.gpsd_control, &args.pty) {
+        match crate::nmea::gpsd_control::reattach(socket, link) {
+            Ok(answer) => eprintln!(
+                "gpsdr nmea-out: gpsd told to read {}: {answer}",
+                link.display()
+            ),
+            Err(e) => eprintln!(
+                "gpsdr nmea-out: warning: could not tell gpsd to read {}: {e}",
+                link.display()
+            ),
+        }
+    }
     let bus = Bus::open("gpsdr-nmea-out", bus).context("opening the bus")?;
     let poses = bus.subscriber(services::FUSION_POSE)?;
     let fixes = bus.subscriber(services::GPS_FIX)?;

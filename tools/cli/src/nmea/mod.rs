@@ -3,4 +3,5 @@
 //! pseudo-terminal the sentences go to.
 
 pub mod epoch;
+pub mod gpsd_control;
 pub mod port;

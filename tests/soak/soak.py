@@ -20,8 +20,8 @@ crash: counted and restarted.
 
 Every --sample-every-s: each process's RSS, descriptors and CPU, the bus's iceoryx2
 files, every stage's counts (WORK/samples.jsonl). At the end the checks (docs/RELIABILITY.md,
-"The soak") are printed with their figures and written to WORK/report.json; the exit
-status is 1 if one fails.
+"The soak") are printed with their figures and written to WORK/report.json, the
+resources drawn in WORK/resources.svg; the exit status is 1 if one fails.
 """
 
 import argparse
@@ -38,6 +38,7 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, HERE)
 
 from checks import run_checks  # noqa: E402
+from plot import write_svg  # noqa: E402
 from procs import Service, mono  # noqa: E402
 from streams import GyroCheck, PoseRecorder, SeqStream, Stamps, Status, Tpv, first_after  # noqa: E402
 
@@ -99,7 +100,7 @@ class Soak:
                    RUST_LOG=os.environ.get("RUST_LOG", "info"))
         self.clock = os.path.join(self.work, "drive.clock")
         self.calibration = os.path.join(self.work, "calibration.toml")
-        for f in (self.clock, self.calibration):
+        for f in (self.clock, self.calibration, os.path.join(self.work, "gpsd.sock")):
             if os.path.exists(f):
                 os.remove(f)
         mapping = os.path.join(self.drive, "mapping.toml")
@@ -138,11 +139,13 @@ class Soak:
             "gpsdrd": S("gpsdrd", [b("gpsdrd"), "--config", os.path.join(self.work, "gpsdrd.toml")],
                         ready_word="gpsdrd started"),
             # gpsd as a hotplug setup runs it: no device on its command line; each (re)start
-            # of nmea-out tells it to read the new pseudo-terminal, readable by gpsd's
-            # group (gpsd reads hotplugged devices after dropping to user gpsd, group dialout).
-            "nmea-out": S("nmea-out", [b("gpsdr"), "nmea-out", "--pty", pty, "--pty-group",
-                                       "dialout", "--gpsd-control",
-                                       os.path.join(self.work, "gpsd.sock")]),
+            # of nmea-out tells it to read the new pseudo-terminal. Started as root, gpsd
+            # reads hotplugged devices after dropping to user gpsd, group dialout: the
+            # pseudo-terminal is made readable by that group (as another user, gpsd keeps
+            # that user and reads it as it is).
+            "nmea-out": S("nmea-out", [b("gpsdr"), "nmea-out", "--pty", pty, "--gpsd-control",
+                                       os.path.join(self.work, "gpsd.sock")]
+                          + (["--pty-group", "dialout"] if os.geteuid() == 0 else [])),
             "gpsd": S("gpsd", [self.a.gpsd, "-N", "-n", "-b", "-S", str(self.gpsd_port), "-F",
                                os.path.join(self.work, "gpsd.sock")]),
             "gpsdr-gps": S("gpsdr-gps", [b("gpsdr-gps"), "--replay",
@@ -179,8 +182,13 @@ class Soak:
         s["gpsd"].start()
         sock = os.path.join(self.work, "gpsd.sock")
         end = mono() + 10
-        while not os.path.exists(sock) and mono() < end:
-            time.sleep(0.05)
+        while mono() < end:  # until gpsd answers on its control socket
+            try:
+                with socket.socket(socket.AF_UNIX) as c:
+                    c.connect(sock)
+                break
+            except OSError:
+                time.sleep(0.05)
         s["nmea-out"].start()
         s["gpsdr-gps"].start()
         s["gpsdr-can"].start()
@@ -339,6 +347,8 @@ class Soak:
         time.sleep(0.5)
         self.iox_at_end = iox_files(self.iox_root, self.prefix)
         report = run_checks(self)
+        write_svg(os.path.join(self.work, "samples.jsonl"), self.events, self.t_start,
+                  os.path.join(self.work, "resources.svg"))
         with open(os.path.join(self.work, "report.json"), "w") as f:
             json.dump(report, f, indent=1)
         failed = [c for c in report["checks"] if not c["ok"]]

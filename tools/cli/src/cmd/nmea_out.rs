@@ -70,8 +70,8 @@ pub struct NmeaOutArgs {
     pub pty_group: Option<String>,
     /// Once the pseudo-terminal exists, tell the gpsd whose control socket this is
     /// (`gpsd -F SOCKET`) to read it, afresh: a gpsd started with LINK follows a
-    /// restarted nmea-out (a new pseudo-terminal) only so. Its answer is printed; no
-    /// gpsd there is a warning, not an error
+    /// restarted nmea-out (a new pseudo-terminal) only so. Its answer is printed; a gpsd
+    /// not there yet is asked again for 30 s, then a warning, never an error
     #[arg(long, value_name = "SOCKET", requires = "pty")]
     pub gpsd_control: Option<PathBuf>,
     /// Epochs per second, 1 to 10
@@ -191,16 +191,7 @@ impl EpochWriter {
 pub fn run(bus: &BusConfig, args: &NmeaOutArgs) -> anyhow::Result<()> {
     let port = open_port(args)?;
     if let (Some(socket), Some(link)) = (&args.gpsd_control, &args.pty) {
-        match crate::nmea::gpsd_control::reattach(socket, link) {
-            Ok(answer) => eprintln!(
-                "gpsdr nmea-out: gpsd told to read {}: {answer}",
-                link.display()
-            ),
-            Err(e) => eprintln!(
-                "gpsdr nmea-out: warning: could not tell gpsd to read {}: {e}",
-                link.display()
-            ),
-        }
+        crate::nmea::gpsd_control::reattach_in_background(socket.clone(), link.clone());
     }
     let bus = Bus::open("gpsdr-nmea-out", bus).context("opening the bus")?;
     let poses = bus.subscriber(services::FUSION_POSE)?;

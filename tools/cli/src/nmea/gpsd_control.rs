@@ -9,8 +9,38 @@
 
 use std::io::{BufRead, BufReader, Write};
 use std::os::unix::net::UnixStream;
-use std::path::Path;
-use std::time::Duration;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// How long a gpsd that is not there yet (starting after nmea-out) is asked again.
+const RETRY_FOR: Duration = Duration::from_secs(30);
+
+/// [`reattach`] in a thread of its own, asking again every half second while it fails
+/// (gpsd not started yet), for [`RETRY_FOR`]; the outcome on stderr.
+pub fn reattach_in_background(socket: PathBuf, link: PathBuf) {
+    std::thread::spawn(move || {
+        let end = Instant::now() + RETRY_FOR;
+        loop {
+            match reattach(&socket, &link) {
+                Ok(answer) => {
+                    eprintln!(
+                        "gpsdr nmea-out: gpsd told to read {}: {answer}",
+                        link.display()
+                    );
+                    return;
+                }
+                Err(e) if Instant::now() >= end => {
+                    eprintln!(
+                        "gpsdr nmea-out: warning: could not tell gpsd to read {}: {e}",
+                        link.display()
+                    );
+                    return;
+                }
+                Err(_) => std::thread::sleep(Duration::from_millis(500)),
+            }
+        }
+    });
+}
 
 /// `-LINK` then `+LINK` on gpsd's control socket: gpsd reads LINK afresh. The answer to
 /// `+`, or why there was none.

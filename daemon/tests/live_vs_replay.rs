@@ -11,9 +11,8 @@
 //! more than the core's one-second hold behind the GPS's in a debug build, and the live
 //! error was 150 m at p99 (docs/RELIABILITY.md, item 5).
 //!
-//! The test runs a 100 s excerpt of the `demo` scenario with its tunnel (about 20 s);
-//! `GPSDR_LIVE_FULL=1` runs the whole drive (about 65 s), the figure of
-//! docs/RELIABILITY.md.
+//! The test runs a 100 s excerpt of the `demo` scenario with its tunnel (26 s here);
+//! `GPSDR_LIVE_FULL=1` runs the whole drive (78 s), the figure of docs/RELIABILITY.md.
 
 mod common;
 
@@ -21,10 +20,10 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
+use common::live_gps::{Truth, distance_m};
 use common::procs::gpsdr_exe;
 use gpsdr_daemon::convert::{InputAges, pose_message};
 use gpsdr_daemon::record::Recording;
-use gpsdr_decode::truth::{TruthRow, read_truth};
 use gpsdr_ipc_types::pose::pose_valid;
 use gpsdr_ipc_types::{GyroSampleV1, PoseV1};
 use gpsdr_replay::ReplayOptions;
@@ -47,24 +46,6 @@ fn simulate(dir: &Path, full: bool) {
 /// Position of a pose that has one.
 fn position(m: &PoseV1) -> Option<(f64, f64)> {
     (m.valid_mask & pose_valid::POSITION != 0).then_some((m.lat_deg, m.lon_deg))
-}
-
-/// Truth at `t_s`, linear between its rows.
-fn truth_at(truth: &[TruthRow], t_s: f64) -> Option<(f64, f64)> {
-    let k = truth.partition_point(|r| r.t_s < t_s);
-    let (a, b) = (truth.get(k.checked_sub(1)?)?, truth.get(k)?);
-    let f = (t_s - a.t_s) / (b.t_s - a.t_s);
-    Some((
-        a.lat_deg + f * (b.lat_deg - a.lat_deg),
-        a.lon_deg + f * (b.lon_deg - a.lon_deg),
-    ))
-}
-
-fn metres_apart(a: (f64, f64), b: (f64, f64)) -> f64 {
-    let r = 6_371_000.0_f64;
-    let dn = (a.0 - b.0).to_radians() * r;
-    let de = (a.1 - b.1).to_radians() * r * a.0.to_radians().cos();
-    dn.hypot(de)
 }
 
 fn percentile(v: &mut [f64], p: f64) -> f64 {
@@ -107,10 +88,7 @@ fn the_live_pose_is_no_worse_than_replay_against_truth() {
     let work = scratch("live_vs_replay");
     let drive = work.join("drive");
     simulate(&drive, full);
-    let truth = read_truth(std::io::BufReader::new(
-        std::fs::File::open(drive.join("truth.csv")).unwrap(),
-    ))
-    .unwrap();
+    let truth = Truth::load(&drive);
 
     let opts = ReplayOptions {
         outages: Some(Vec::new()),
@@ -146,10 +124,13 @@ fn the_live_pose_is_no_worse_than_replay_against_truth() {
         let (Some(pr), Some(pl)) = (position(r), position(l)) else {
             continue;
         };
-        let Some(t) = truth_at(&truth, r.header.t_valid_ns as f64 * 1e-9) else {
+        let Some(t) = truth.at(r.header.t_valid_ns as f64 * 1e-9) else {
             continue;
         };
-        let (er, el) = (metres_apart(pr, t), metres_apart(pl, t));
+        let (er, el) = (
+            distance_m(t.0, t.1, pr.0, pr.1),
+            distance_m(t.0, t.1, pl.0, pl.1),
+        );
         diff.push(el - er);
         e_live.push(el);
         e_replay.push(er);

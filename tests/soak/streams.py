@@ -22,6 +22,10 @@ import time
 
 PY_SEQ = re.compile(r"^seq\s+(\d+)")
 # A stream silent for longer than this and then heard again "resumed" (a restart, a stop).
+# Chosen, not fitted: 200 times the gyro's and poses' interval at 20x (0.5 ms), and below
+# the shortest chaos gap (a 1 s restart, a 1 s stop). Fixes come every 50 ms at 20x but
+# 200 ms at 5x, so there every fix is a "resume": the first after an event is still the
+# first fix after it, which is what recovery asks.
 RESUME_GAP_S = 0.1
 
 
@@ -40,9 +44,11 @@ class Csv:
 
     def row(self, line):
         f = line.rstrip("\n").split(",")
-        if self.index is None or f[0] == "header.t_valid_ns" or not f[0].lstrip("-").isdigit():
-            if "header.seq" in f or "header.t_valid_ns" in f:
+        if not f[0].lstrip("-").isdigit():  # the header row (every data row starts with a number)
+            if all(c in f for c in self.columns):
                 self.index = {c: f.index(c) for c in self.columns}
+            return None
+        if self.index is None:
             return None
         try:
             return {c: int(f[i]) for c, i in self.index.items()}

@@ -81,10 +81,7 @@ pub fn replay(
     let mut log = CandumpReader::new(BufReader::with_capacity(1 << 16, file));
     let mut out = Publishers::open(bus)?;
     let mut pacer = PosePacer::new(bus, opts.pose_timeout, opts.speed)?;
-    let mut clock = match &opts.sync {
-        Some(path) => SpeedClock::synced(opts.speed, path.clone()),
-        None => SpeedClock::new(opts.speed),
-    };
+    let mut clock = SpeedClock::for_replay(opts.speed, opts.sync.clone());
     let mut st = ReplayStats::default();
     info!(
         log = %opts.path.display(),

@@ -94,10 +94,7 @@ pub fn replay(
     let seq = SeqCounter::new();
     let mut publisher = bus.publisher_with_seq(GPS_FIX, &seq)?;
     let mut pacer = PosePacer::new(bus, opts.pose_timeout, opts.speed)?;
-    let mut clock = match &opts.sync {
-        Some(path) => SpeedClock::synced(opts.speed, path.clone()),
-        None => SpeedClock::new(opts.speed),
-    };
+    let mut clock = SpeedClock::for_replay(opts.speed, opts.sync.clone());
     let mut stats = ReplayStats::default();
     log.fill().context("reading the replay log")?;
     info!(

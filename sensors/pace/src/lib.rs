@@ -70,7 +70,7 @@ pub fn wait_until(stop: &AtomicBool, mut ready: impl FnMut() -> bool) -> bool {
 /// Paced from its own start ([`SpeedClock::new`]), a replay held up for longer than
 /// [`SpeedClock::MAX_LAG`] (by the pacer, or a scheduler stall) does not catch up in a
 /// burst, which would overflow the pose subscribers: the schedule restarts from the late
-/// message. Paced by a shared drive clock ([`SpeedClock::synced`], `--sync FILE`), the
+/// message. Paced by a shared drive clock ([`SpeedClock::for_replay`], `--sync FILE`), the
 /// schedule never moves, so that replays stay aligned with each other: a replay held up
 /// by up to [`SpeedClock::MAX_CATCH_UP`] catches up at [`SpeedClock::CATCH_UP_RATE`]
 /// times its speed (not in a burst, which would overflow the daemon's and the
@@ -88,7 +88,8 @@ pub struct SpeedClock {
     last_sent: Option<(i64, i64)>,
     /// Times the schedule restarted after a hold-up (own start only).
     pub restarts: u64,
-    /// Messages skipped as more than [`SpeedClock::MAX_CATCH_UP`] behind the drive clock.
+    /// Messages skipped on a shared drive clock: due before the first one sent, or more
+    /// than [`SpeedClock::MAX_CATCH_UP`] late.
     pub skipped: u64,
 }
 
@@ -121,10 +122,11 @@ impl SpeedClock {
         }
     }
 
-    /// The same paced by the drive clock in `sync` ([`Anchor::join`]; `speed` above 0).
-    pub fn synced(speed: f64, sync: PathBuf) -> Self {
+    /// A replay's clock: paced by the drive clock in `sync` (`--sync FILE`,
+    /// [`Anchor::join`]; with `speed` above 0) if given, else from its own start.
+    pub fn for_replay(speed: f64, sync: Option<PathBuf>) -> Self {
         SpeedClock {
-            sync: Some(sync),
+            sync,
             ..SpeedClock::new(speed)
         }
     }
@@ -143,11 +145,6 @@ impl SpeedClock {
 
     pub fn speed(&self) -> f64 {
         self.speed
-    }
-
-    /// The shared drive clock, once joined.
-    pub fn anchor(&self) -> Option<&Anchor> {
-        self.anchor.as_ref()
     }
 
     /// How long from now until the message stamped `t_ns` is due (the first is due at
@@ -384,7 +381,7 @@ mod tests {
         let wall = unix_ns() - 10_000_000_000;
         std::fs::write(&path, format!("2 {wall} 0\n")).unwrap();
         let stop = AtomicBool::new(false);
-        let mut c = SpeedClock::synced(2.0, path);
+        let mut c = SpeedClock::for_replay(2.0, Some(path));
         assert_eq!(c.hold(0, &stop).unwrap(), Pace::Behind);
         assert_eq!(c.hold(5_000_000_000, &stop).unwrap(), Pace::Behind);
         let t = Instant::now();
@@ -404,7 +401,7 @@ mod tests {
         // Speed 1; stamp 0 due 50 ms from now.
         std::fs::write(&path, format!("1 {} 0\n", unix_ns() + 50_000_000)).unwrap();
         let stop = AtomicBool::new(false);
-        let mut c = SpeedClock::synced(1.0, path);
+        let mut c = SpeedClock::for_replay(1.0, Some(path));
         assert_eq!(c.hold(0, &stop).unwrap(), Pace::Due);
         // Held up for 400 ms: the messages of those 400 ms of log come at 2x, in 200 ms.
         std::thread::sleep(Duration::from_millis(400));

@@ -6,7 +6,8 @@
 //!   both removed on drop, so parallel tests never share a bus;
 //! - [`Proc`]: a spawned process with its standard error read line by line;
 //! - [`workspace_exes`]: binaries of other workspace packages, built once per test process;
-//! - [`sensor_replays`]: gpsdr-can and gpsdr-gps replaying a drive folder on a bus;
+//! - [`sensor_replays`]: gpsdr-can and gpsdr-gps replaying a drive folder on a bus
+//!   ([`synced_replays`]: both at one speed on one drive clock);
 //! - small readers of log lines ([`field`], [`num`], [`wait_for_line`]), [`is_ci`] and
 //!   [`runs_or_skips`].
 //!
@@ -23,9 +24,7 @@ pub use bus::TestBus;
 pub use exes::{built_exe, target_dir, workspace_exe, workspace_exes};
 pub use lines::{field, first_line_containing, num, wait_for_line};
 pub use proc::{Proc, signal};
-pub use replays::{
-    can_replay, can_replay_cmd, gps_replay, gps_replay_cmd, sensor_replays, synced_replays,
-};
+pub use replays::{can_replay, gps_replay, sensor_replays, synced_replays};
 
 use std::path::{Path, PathBuf};
 

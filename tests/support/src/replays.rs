@@ -12,7 +12,7 @@ pub fn can_replay(bus: &TestBus, drive: &Path, speed: &str) -> Child {
 }
 
 /// The command [`can_replay`] runs.
-pub fn can_replay_cmd(bus: &TestBus, drive: &Path, speed: &str) -> Command {
+fn can_replay_cmd(bus: &TestBus, drive: &Path, speed: &str) -> Command {
     let can_cfg = bus.write(
         "gpsdr-can.toml",
         &format!("[can]\nmapping = {:?}\n", drive.join("mapping.toml")),
@@ -35,7 +35,7 @@ pub fn gps_replay(bus: &TestBus, log: &Path, speed: &str) -> Child {
 }
 
 /// The command [`gps_replay`] runs.
-pub fn gps_replay_cmd(bus: &TestBus, log: &Path, speed: &str) -> Command {
+fn gps_replay_cmd(bus: &TestBus, log: &Path, speed: &str) -> Command {
     let mut cmd = bus.cmd(workspace_exe("gpsdr-gps", "gpsdr-gps"));
     cmd.arg("--replay")
         .arg(log)

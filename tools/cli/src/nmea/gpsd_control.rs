@@ -44,7 +44,7 @@ pub fn reattach_in_background(socket: PathBuf, link: PathBuf) {
 
 /// `-LINK` then `+LINK` on gpsd's control socket: gpsd reads LINK afresh. The answer to
 /// `+`, or why there was none.
-pub fn reattach(socket: &Path, link: &Path) -> Result<String, String> {
+fn reattach(socket: &Path, link: &Path) -> Result<String, String> {
     let s = UnixStream::connect(socket).map_err(|e| format!("{}: {e}", socket.display()))?;
     s.set_read_timeout(Some(Duration::from_secs(2)))
         .map_err(|e| e.to_string())?;

@@ -32,9 +32,11 @@
 //! it shares with the cascade.
 
 mod measurements;
+pub mod smoother;
 mod state;
 
 pub use measurements::{JointCorrection, TurnMeasurement, ZeroRateNoise};
+pub use smoother::{PoseCorrection, SmoothedTrack, SmootherLog};
 pub use state::{GpsErrorModel, JointFilter, JointNoise};
 
 #[cfg(test)]

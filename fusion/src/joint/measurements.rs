@@ -257,6 +257,9 @@ impl JointFilter {
             if self.clone_valid {
                 self.clone_offset_deg += x[TH] - x[CL];
             }
+            if let Some(l) = self.log.as_mut() {
+                l.update(&x);
+            }
             (x, inn)
         } else {
             (Vect::zeros(), inn)

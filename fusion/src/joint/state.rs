@@ -1,5 +1,6 @@
 //! The joint filter's state, its covariance and its propagation per window.
 
+use super::smoother::SmootherLog;
 use crate::heading_filter::HeadingNoise;
 use crate::units::Enu;
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2};
@@ -87,7 +88,7 @@ impl Default for Pending {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct JointFilter {
     /// Covariance of the 10 error states (module docs).
     pub p: Mat,
@@ -108,6 +109,8 @@ pub struct JointFilter {
     /// Time of the clone and of the last propagation, s (the gyro's clock).
     pub(super) clone_t_s: f64,
     pub(super) t_s: f64,
+    /// What the filter does, for the smoother ([`super::smoother`]), when asked for.
+    pub(super) log: Option<SmootherLog>,
 }
 
 impl JointFilter {
@@ -145,6 +148,45 @@ impl JointFilter {
             clone_offset_deg: 0.0,
             clone_t_s: 0.0,
             t_s: 0.0,
+            log: None,
+        }
+    }
+
+    /// Log from now on what the smoother needs ([`super::smoother`]): a recorded drive.
+    pub fn record_for_smoothing(&mut self) {
+        self.log.get_or_insert_with(SmootherLog::default);
+    }
+
+    /// The log so far, with the covariance now as its end (`None` if not recording).
+    pub fn take_smoother_log(&mut self) -> Option<SmootherLog> {
+        let mut log = self.log.take()?;
+        log.p_end = Some(self.p);
+        Some(log)
+    }
+
+    /// A pose is made now (the smoother corrects it).
+    pub fn log_pose(&mut self) {
+        if let Some(l) = self.log.as_mut() {
+            l.pose(self.t_s);
+        }
+    }
+
+    /// The covariance was `before` at `t0_s` and is `P = Phi before Phi' + Q` now.
+    fn log_transition(&mut self, t0_s: f64, phi: &Mat, before: &Mat) {
+        if let Some(l) = self.log.as_mut() {
+            l.transition(t0_s, self.t_s, phi, before, &self.p);
+        }
+    }
+
+    /// A change of the covariance at this instant with `Phi` the identity but for
+    /// `rows`, which are zero (a reset: the new error is independent of the old).
+    fn log_reset(&mut self, rows: &[usize], before: &Mat) {
+        if self.log.is_some() {
+            let mut phi = Mat::identity();
+            for &r in rows {
+                phi[(r, r)] = 0.0;
+            }
+            self.log_transition(self.t_s, &phi, before);
         }
     }
 
@@ -235,12 +277,15 @@ impl JointFilter {
         let gps_q = (1.0 - fade * fade) * gm.sigma_m.powi(2);
         qm[(GE, GE)] = gps_q;
         qm[(GN, GN)] = gps_q;
+        let before = self.p;
         self.p = phi * self.p * phi.transpose() + qm;
         crate::kalman::symmetrise(&mut self.p);
+        self.log_transition(self.t_s - t, &phi, &before);
     }
 
     /// The yaw error now becomes the clone: the start of the next window.
     pub fn take_clone(&mut self) {
+        let before = self.p;
         let row = self.p.row(TH).into_owned();
         self.p.set_row(CL, &row);
         let col = self.p.column(TH).into_owned();
@@ -249,6 +294,12 @@ impl JointFilter {
         self.clone_valid = true;
         self.clone_offset_deg = 0.0;
         self.clone_t_s = self.t_s;
+        if self.log.is_some() {
+            let mut phi = Mat::identity();
+            phi[(CL, CL)] = 0.0;
+            phi[(CL, TH)] = 1.0;
+            self.log_transition(self.t_s, &phi, &before);
+        }
     }
 
     /// The window's yaw change is unknown (a gyro gap, a heading reset): no clone.
@@ -286,12 +337,14 @@ impl JointFilter {
     /// A heading adopted from an absolute reference with `sigma_deg`: independent of
     /// everything before.
     pub fn reset_heading(&mut self, sigma_deg: f64) {
+        let before = self.p;
         for i in 0..N {
             self.p[(TH, i)] = 0.0;
             self.p[(i, TH)] = 0.0;
         }
         self.p[(TH, TH)] = sigma_deg.powi(2);
         self.invalidate_clone();
+        self.log_reset(&[TH], &before);
     }
 
     /// The position was set to a fix whose error is white `sigma_white_m` plus the
@@ -299,6 +352,7 @@ impl JointFilter {
     /// error, and the GPS error state's is minus its correlated part (the estimate is 0).
     pub fn reset_position(&mut self, sigma_white_m: f64) {
         let s2 = self.gps_model.sigma_m.powi(2);
+        let before = self.p;
         for i in 0..N {
             for r in [PE, PN, GE, GN] {
                 self.p[(r, i)] = 0.0;
@@ -312,27 +366,34 @@ impl JointFilter {
             self.p[(gi, pi)] = -s2;
         }
         self.gps_error = Vector2::zeros();
+        self.log_reset(&[PE, PN, GE, GN], &before);
     }
 
     /// The bias variance times `factor` (at least 1), as process noise.
     pub fn widen_bias(&mut self, factor: f64) {
         if factor.is_finite() && factor > 1.0 {
+            let before = self.p;
             self.p[(BI, BI)] *= factor;
+            self.log_reset(&[], &before);
         }
     }
 
     /// Set the bias variance (a warm start's stored sigma), units^2.
     pub fn set_bias_var(&mut self, var: f64) {
+        let before = self.p;
         for i in 0..N {
             self.p[(BI, i)] = 0.0;
             self.p[(i, BI)] = 0.0;
         }
         self.p[(BI, BI)] = var;
+        self.log_reset(&[BI], &before);
     }
 
     /// A gyro gap: the heading is uncertain by `var_deg2` more.
     pub fn add_heading_var(&mut self, var_deg2: f64) {
+        let before = self.p;
         self.p[(TH, TH)] += var_deg2;
+        self.log_reset(&[], &before);
         self.invalidate_clone();
     }
 

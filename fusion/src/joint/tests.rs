@@ -304,7 +304,7 @@ fn the_poses_sigmas_are_the_next_propagations() {
     for i in 0..150 {
         j.dr_step(0.01, 15.0, 0.25, 10.0 + 0.15 * i as f64, 0.4203);
     }
-    let before = j;
+    let before = j.clone();
     let pos = j.position_cov_now(1.0, &n);
     let head = j.heading_sigma_now_deg(1.0, &n);
     assert_eq!(j, before);

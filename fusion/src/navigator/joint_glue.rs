@@ -40,6 +40,24 @@ impl Navigator {
         ))
     }
 
+    /// Log what the fixed-interval smoother needs from now on (a recorded drive; the
+    /// joint estimator only, [`crate::joint::smoother`]). `false` with the cascade.
+    pub fn record_for_smoothing(&mut self) -> bool {
+        match self.joint.as_mut() {
+            Some(j) => {
+                j.record_for_smoothing();
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The smoother's log of the drive so far, ending now: one step per pose made since
+    /// [`Self::record_for_smoothing`].
+    pub fn take_smoother_log(&mut self) -> Option<crate::joint::SmootherLog> {
+        self.joint.as_mut()?.take_smoother_log()
+    }
+
     /// The joint filter's process noise: the heading filter's (learnt online into it) and
     /// the configured odometer and position random walks.
     pub(super) fn joint_noise(&self) -> JointNoise {

@@ -16,6 +16,9 @@ impl Navigator {
 
     pub(super) fn pose(&mut self, t: MonoTime) -> Pose {
         let pose = self.make_pose(t);
+        if let Some(j) = self.joint.as_mut() {
+            j.log_pose();
+        }
         // "Since the last pose" flags.
         self.flags.reacquired = false;
         pose

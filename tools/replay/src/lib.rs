@@ -7,6 +7,7 @@
 //! [`evaluate`] runs both aiding modes on drives with truth and writes the text, JSON
 //! and HTML report of `gpsdr eval`;
 //! [`calibrate`] estimates a car's sensor model from its drives (`gpsdr calibrate`);
+//! [`smooth`] runs the fixed-interval smoother on a recorded drive (`--smooth`);
 //! [`wheel_yaw_check`] measures a car's rear-wheel yaw rate against its gyro.
 //! Deterministic: the same folder gives the same poses, bit for bit.
 #![forbid(unsafe_code)]
@@ -20,6 +21,7 @@ pub mod evaluate;
 pub mod pose_out;
 pub mod replay;
 pub mod report;
+pub mod smooth;
 pub mod wheel_yaw_check;
 
 pub use replay::{Outage, ReplayError, ReplayOptions, ReplaySummary, replay};

@@ -92,6 +92,8 @@ pub enum ReplayError {
         path: PathBuf,
         source: gpsdr_core_input::noise::NavTomlError,
     },
+    #[error("the smoother runs on the joint estimator only (`--estimator joint`)")]
+    SmoothingNeedsJoint,
     #[error("{path}: {source}")]
     NavTomlRead {
         path: PathBuf,
@@ -226,8 +228,27 @@ impl Estimator {
 pub fn replay(
     dir: &Path,
     opts: &ReplayOptions,
-    mut on_pose: impl FnMut(&Pose),
+    on_pose: impl FnMut(&Pose),
 ) -> Result<ReplaySummary, ReplayError> {
+    replay_with(dir, opts, Smoothing::Off, on_pose).map(|(s, _)| s)
+}
+
+/// What a replay does for the fixed-interval smoother ([`crate::smooth`]).
+pub(crate) enum Smoothing<'a> {
+    Off,
+    /// Log what the joint filter does (the first pass).
+    Record,
+    /// Correct every pose by the smoothed track (the second pass).
+    Apply(&'a gpsdr_fusion::joint::SmoothedTrack),
+}
+
+/// [`replay`], with the smoother's first or second pass; the log when recording.
+pub(crate) fn replay_with(
+    dir: &Path,
+    opts: &ReplayOptions,
+    smoothing: Smoothing<'_>,
+    mut on_pose: impl FnMut(&Pose),
+) -> Result<(ReplaySummary, Option<gpsdr_fusion::joint::SmootherLog>), ReplayError> {
     let folder = open(dir, opts)?;
     let lsb = yaw_lsb(&folder, &opts.drive)?;
     let nav_toml = nav_toml(dir)?;
@@ -237,6 +258,15 @@ pub fn replay(
         ..opts.clone()
     };
     let mut est = Estimator::new(nav_config(&folder, opts, lsb, &nav_toml.noise), opts.naive);
+    if matches!(smoothing, Smoothing::Record) {
+        let recording = match &mut est {
+            Estimator::Filter(n) => n.record_for_smoothing(),
+            Estimator::Naive(_) => false,
+        };
+        if !recording {
+            return Err(ReplayError::SmoothingNeedsJoint);
+        }
+    }
     let mut adapter = Adapter::new(folder.mapping.pulse_modulus.is_some())
         .with_rear_wheels(opts.track_m.is_some())
         .with_gyro_units(preset.map(Preset::gyro_model));
@@ -276,7 +306,12 @@ pub fn replay(
                     continue;
                 }
             }
-            if let Some(pose) = est.push(ci) {
+            if let Some(mut pose) = est.push(ci) {
+                if let Smoothing::Apply(track) = smoothing
+                    && let Some(c) = track.get(summary.poses as usize)
+                {
+                    c.apply(&mut pose);
+                }
                 summary.poses += 1;
                 on_pose(&pose);
             }
@@ -301,5 +336,9 @@ pub fn replay(
         .collect();
     summary.adapter = adapter.counts();
     summary.decode = inputs.counts();
-    Ok(summary)
+    let log = match (&smoothing, &mut est) {
+        (Smoothing::Record, Estimator::Filter(n)) => n.take_smoother_log(),
+        _ => None,
+    };
+    Ok((summary, log))
 }

@@ -1,4 +1,5 @@
 //! The core alone, no IO: a synthetic city drive (stops, turns, a GPS outage; gyro
+#![allow(clippy::disallowed_macros)]
 //! 100 Hz, odometer 50 Hz, GPS 1 Hz; `tests/synthetic`) fed input by input to a fresh
 //! `Navigator`. Throughput is inputs per second (all three kinds; 2/3 are gyro samples,
 //! each giving a pose). `cargo bench -p gpsdr-fusion --bench core`.
@@ -58,15 +59,7 @@ fn navigator(mode: AidingMode, estimator: Estimator) -> Navigator {
 
 /// Every input into the core; the poses are looked at so none is optimised away.
 fn feed(mut nav: Navigator, drive: &Drive) -> f64 {
-    let mut acc = 0.0;
-    for (_, e) in &drive.events {
-        match *e {
-            Event::Gyro(g) => acc += nav.on_gyro(g).heading_deg.unwrap_or(0.0),
-            Event::Odo(o) => nav.on_odometer(o),
-            Event::Gps(f) => nav.on_gps(f),
-        }
-    }
-    acc
+    feed_ref(&mut nav, drive)
 }
 
 fn core(c: &mut Criterion) {
@@ -103,7 +96,64 @@ fn core(c: &mut Criterion) {
             )
         });
     }
+    // The fixed-interval smoother (issue 25 item 2) as `gpsdr replay --smooth` runs it:
+    // forwards with the log, the backward pass, forwards again correcting every pose.
+    let (bytes, poses) = smoothed(&d);
+    let span_s = match (d.events.first(), d.events.last()) {
+        (Some((a, _)), Some((b, _))) => b.secs_since(*a),
+        _ => 0.0,
+    };
+    eprintln!(
+        "smoother: {bytes} bytes of log and corrections for {poses} poses over {span_s:.0} s ({:.1} MB per drive hour)",
+        bytes as f64 / span_s.max(1.0) * 3600.0 / 1e6
+    );
+    g.bench_function("city_10min/joint-smoothed", |b| {
+        b.iter(|| black_box(smoothed(black_box(&d))))
+    });
     g.finish();
+}
+
+/// The drive smoothed: the bytes the smoother held and the poses it corrected.
+fn smoothed(drive: &Drive) -> (usize, usize) {
+    let mut nav = navigator(AidingMode::MotionAided, Estimator::Joint);
+    nav.record_for_smoothing();
+    black_box(feed_ref(&mut nav, drive));
+    let log = nav.take_smoother_log().expect("joint records");
+    let track = log.smooth();
+    let bytes = log.bytes() + track.bytes();
+    drop(log);
+    let mut nav = navigator(AidingMode::MotionAided, Estimator::Joint);
+    let mut i = 0;
+    let mut acc = 0.0;
+    for (_, e) in &drive.events {
+        match *e {
+            Event::Gyro(g) => {
+                let mut p = nav.on_gyro(g);
+                if let Some(c) = track.get(i) {
+                    c.apply(&mut p);
+                }
+                i += 1;
+                acc += p.heading_deg.unwrap_or(0.0);
+            }
+            Event::Odo(o) => nav.on_odometer(o),
+            Event::Gps(f) => nav.on_gps(f),
+        }
+    }
+    black_box(acc);
+    (bytes, i)
+}
+
+/// [`feed`] on a navigator the caller keeps.
+fn feed_ref(nav: &mut Navigator, drive: &Drive) -> f64 {
+    let mut acc = 0.0;
+    for (_, e) in &drive.events {
+        match *e {
+            Event::Gyro(g) => acc += nav.on_gyro(g).heading_deg.unwrap_or(0.0),
+            Event::Odo(o) => nav.on_odometer(o),
+            Event::Gps(f) => nav.on_gps(f),
+        }
+    }
+    acc
 }
 
 criterion_group!(benches, core);

@@ -53,9 +53,15 @@ pub struct EvalArgs {
     /// The filters behind the classifier, for both modes: the paper's cascade, or one
     /// joint filter over position, heading, gyro and odometer calibration and the GPS
     /// error (docs/fusion.md, "The joint estimator"); the naive reference is the same
-    #[arg(long, value_name = "NAME", default_value = "cascade",
-          value_parser = super::replay::parse_estimator)]
-    pub estimator: gpsdr_fusion::Estimator,
+    /// [default: cascade; joint with --smooth]
+    #[arg(long, value_name = "NAME", value_parser = super::replay::parse_estimator)]
+    pub estimator: Option<gpsdr_fusion::Estimator>,
+    /// Also smooth the motion-aided run with the whole drive (the joint filter's
+    /// fixed-interval smoother, docs/fusion.md "The smoother"): each window gets a
+    /// `aided smoothed` row beside the causal ones, the table its largest error inside the
+    /// window against the causal end error. Implies `--estimator joint`
+    #[arg(long)]
+    pub smooth: bool,
     /// One JSON object on standard output (schema: docs/FORMATS.md)
     #[arg(long)]
     pub json: bool,
@@ -170,12 +176,31 @@ fn drive_dirs(a: &EvalArgs, started: Instant) -> anyhow::Result<Vec<PathBuf>> {
     Ok(dirs)
 }
 
+/// The estimator `--estimator` names, or the default: the cascade, the joint filter
+/// with `--smooth` (the smoother is the joint filter's; smoothing the cascade is an
+/// error, said so).
+pub fn estimator_for(
+    given: Option<gpsdr_fusion::Estimator>,
+    smooth: bool,
+) -> anyhow::Result<gpsdr_fusion::Estimator> {
+    use gpsdr_fusion::Estimator;
+    match (given, smooth) {
+        (Some(Estimator::Cascade), true) => {
+            bail!("--smooth smooths the joint filter: leave out `--estimator cascade`")
+        }
+        (Some(e), _) => Ok(e),
+        (None, true) => Ok(Estimator::Joint),
+        (None, false) => Ok(Estimator::Cascade),
+    }
+}
+
 pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let dirs = drive_dirs(a, started)?;
     if dirs.is_empty() {
         bail!("nothing to evaluate: give drive folders, or --scenario NAME --seeds A..B");
     }
+    let estimator = estimator_for(a.estimator, a.smooth)?;
     let mut report = a.report.as_deref().map(ReportWriter::create).transpose()?;
     let mut evals = Vec::new();
     let progress =
@@ -184,7 +209,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         if dirs.len() > 1 {
             progress.step(i, &d.display().to_string());
         }
-        let mut e = eval_drive_with(d, &a.outages, a.estimator, a.preset)?;
+        let mut e = eval_drive_with(d, &a.outages, estimator, a.preset, a.smooth)?;
         if !a.json {
             print!("{}", text::drive_text(&e));
         }

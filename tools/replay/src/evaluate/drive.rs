@@ -61,17 +61,19 @@ struct ModeWindow {
 /// Evaluates `dir` (which must have truth.csv) in both modes; `outages` empty: the
 /// folder's scenario.toml `outage` zones.
 pub fn eval_drive(dir: &Path, outages: &[Outage]) -> Result<DriveEval, EvalError> {
-    eval_drive_with(dir, outages, gpsdr_fusion::Estimator::Cascade, None)
+    eval_drive_with(dir, outages, gpsdr_fusion::Estimator::Cascade, None, false)
 }
 
 /// [`eval_drive`] with the filters' `estimator` (the naive reference is the same either
 /// way) and a named configuration of the core (`None`: the folder's nav.toml's, or the
-/// defaults).
+/// defaults); `smooth`: motion-aided smoothed too (the joint estimator's smoother: then
+/// `estimator` must be the joint one, so that causal and smoothed are one filter).
 pub fn eval_drive_with(
     dir: &Path,
     outages: &[Outage],
     estimator: gpsdr_fusion::Estimator,
     preset: Option<Preset>,
+    smooth: bool,
 ) -> Result<DriveEval, EvalError> {
     let d = DriveTruth::open(dir, 1.0)?;
     // The folder's nav.toml may name one (the replay reads it too; its errors show there).
@@ -114,9 +116,15 @@ pub fn eval_drive_with(
             trace: tr.points,
         });
     }
+    let smoothed = if smooth {
+        smoothed_windows(dir, &d.truth, outages, preset)?
+    } else {
+        Vec::new()
+    };
     let naive = per_mode.pop().expect("three modes");
     let conv = per_mode.pop().expect("three modes");
     let aided = per_mode.pop().expect("three modes");
+    let mut smoothed = smoothed.into_iter();
     let windows = aided
         .into_iter()
         .zip(conv)
@@ -126,6 +134,7 @@ pub fn eval_drive_with(
             motion_aided: a.report,
             conventional: c.report,
             naive: n.report,
+            smoothed: smoothed.next(),
             loop_closure: a
                 .loop_closure
                 .map(|x| [x, c.loop_closure.flatten(), n.loop_closure.flatten()]),
@@ -147,6 +156,42 @@ pub fn eval_drive_with(
     })
 }
 
+/// The motion-aided run smoothed ([`crate::smooth`]), its windows' figures in the order
+/// of [`mode_windows`]'s (the same run: the same windows).
+fn smoothed_windows(
+    dir: &Path,
+    truth: &Truth,
+    outages: &[Outage],
+    preset: Option<Preset>,
+) -> Result<Vec<OutageReport>, EvalError> {
+    let opts = ReplayOptions {
+        outages: (!outages.is_empty()).then(|| outages.to_vec()),
+        preset,
+        estimator: gpsdr_fusion::Estimator::Joint,
+        ..MODES[0].options()
+    };
+    let mut c = crate::eval::Collector::new(truth);
+    let (s, _) = crate::smooth::replay_smoothed(dir, &opts, |p| c.push(p)).map_err(|source| {
+        EvalError::Replay {
+            dir: dir.to_path_buf(),
+            source: Box::new(source),
+        }
+    })?;
+    Ok(window_spans(&s)
+        .filter_map(|(_, o)| outage_report(&c.samples, truth, o, s.t0))
+        .collect())
+}
+
+/// The windows of a run: the software outages first, then the drive's zones without
+/// GPS.
+fn window_spans(s: &ReplaySummary) -> impl Iterator<Item = (WindowKind, Outage)> + '_ {
+    s.outages.iter().map(|&o| (WindowKind::Outage, o)).chain(
+        s.gps_zones
+            .iter()
+            .filter_map(|(k, o)| Some((WindowKind::from_zone(k)?, *o))),
+    )
+}
+
 /// Every window of one run inside the truth's span: the software outages first, then
 /// the drive's zones without GPS.
 fn mode_windows(
@@ -163,14 +208,7 @@ fn mode_windows(
             .last()
             .map_or(TruthCalibration::default(), |p| p.estimated)
     };
-    s.outages
-        .iter()
-        .map(|&o| (WindowKind::Outage, o))
-        .chain(
-            s.gps_zones
-                .iter()
-                .filter_map(|(k, o)| Some((WindowKind::from_zone(k)?, *o))),
-        )
+    window_spans(s)
         .filter_map(|(kind, o)| {
             let report = outage_report(samples, truth, o, s.t0)?;
             let (a, b) = (t0_s + report.start_s, t0_s + report.end_s);

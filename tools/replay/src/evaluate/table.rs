@@ -173,6 +173,31 @@ fn kind_rows(kind: &'static str, ws: &[&Window], rows: &mut Vec<Row>) {
             rows.push(row(kind, figure, mode, &v));
         }
     };
+    // The smoother (`--smooth`): its largest error inside the window, and that against
+    // the causal end error (issue 25's mark: at most a third).
+    let smoothed: Vec<(&OutageReport, &OutageReport)> = ws
+        .iter()
+        .filter_map(|w| Some((w.smoothed.as_ref()?, &w.motion_aided)))
+        .collect();
+    push_nonempty(
+        "end error, m",
+        "aided smoothed",
+        smoothed.iter().map(|(s, _)| s.end_error_m).collect(),
+    );
+    push_nonempty(
+        "max error, m",
+        "aided smoothed",
+        smoothed.iter().map(|(s, _)| s.max_error_m).collect(),
+    );
+    push_nonempty(
+        "smoothed max / causal end error",
+        "",
+        smoothed
+            .iter()
+            .filter(|(_, c)| c.end_error_m > 0.0)
+            .map(|(s, c)| s.max_error_m / c.end_error_m)
+            .collect(),
+    );
     for (m, mode) in MODE_NAMES.iter().enumerate() {
         let lc = ws
             .iter()

@@ -31,13 +31,18 @@ pub fn drive_text(e: &DriveEval) -> String {
         );
         let _ = writeln!(
             s,
-            "    {:<13} {:>9} {:>9} {:>9} {:>9} {:>11} {:>11}",
+            "    {:<15} {:>9} {:>9} {:>9} {:>9} {:>11} {:>11}",
             "mode", "end m", "end %", "max m", "rms m", "hdg max", "hdg rms"
         );
-        for (name, r) in MODE_NAMES.iter().zip([a, &w.conventional, &w.naive]) {
+        let smoothed = w.smoothed.as_ref().map(|r| ("aided smoothed", r));
+        let rows = MODE_NAMES
+            .iter()
+            .copied()
+            .zip([a, &w.conventional, &w.naive]);
+        for (name, r) in rows.chain(smoothed) {
             let _ = writeln!(
                 s,
-                "    {:<13} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>11} {:>11}",
+                "    {:<15} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>11} {:>11}",
                 name,
                 r.end_error_m,
                 r.end_error_pct,

@@ -53,6 +53,10 @@ pub struct Window {
     pub conventional: OutageReport,
     /// The naive reference ([`super::EvalMode::Naive`]).
     pub naive: OutageReport,
+    /// Motion-aided, smoothed by the fixed-interval smoother (`--smooth`): the same
+    /// window of the same run, corrected by the whole drive.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub smoothed: Option<OutageReport>,
     /// Underground sections: loop closure per mode.
     pub loop_closure: Option<[Option<LoopClosure>; 3]>,
     /// The calibration at the window's start, per mode, and the truth's.

@@ -31,7 +31,7 @@ pub mod truth;
 
 pub use drive::{Car, Drive, SimError, SimOptions, simulate};
 pub use gpsdr_units::MonoTime;
-pub use run::{RunError, SimArgs, run};
+pub use run::{RunError, SimArgs, Stage, run, run_with};
 pub use scenario::Scenario;
 pub use sensor_class::{SensorClass, UnknownSensorClass};
 pub use table::{SensorTable, TableError};

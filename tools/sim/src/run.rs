@@ -34,8 +34,22 @@ pub enum RunError {
     Write(#[from] WriteError),
 }
 
+/// Where [`run_with`] is, for the caller's progress display (the library prints nothing).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stage {
+    /// The truth and the sensor models are being computed.
+    Simulating,
+    /// The drive is simulated, `drive_s` seconds of it; its files are being written.
+    Writing { drive_s: f64 },
+}
+
 /// Simulate and write the drive folder; returns the files written.
 pub fn run(args: &SimArgs) -> Result<Vec<PathBuf>, RunError> {
+    run_with(args, |_| {})
+}
+
+/// [`run`], telling `stage` as each [`Stage`] begins.
+pub fn run_with(args: &SimArgs, mut stage: impl FnMut(Stage)) -> Result<Vec<PathBuf>, RunError> {
     let scenario = by_name(&args.scenario)?;
     let table = SensorTable::committed()?;
     let opt = SimOptions {
@@ -46,6 +60,9 @@ pub fn run(args: &SimArgs) -> Result<Vec<PathBuf>, RunError> {
         from_s: args.from_s,
         duration_s: args.duration_s,
     };
+    stage(Stage::Simulating);
     let drive = simulate(&scenario, &table, opt)?;
+    let (from, to) = drive.window_s();
+    stage(Stage::Writing { drive_s: to - from });
     Ok(write_folder(&drive, &table, &args.out)?)
 }

@@ -111,11 +111,16 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
     // The header with the first pose, so a drive that cannot be read writes nothing.
     let mut header = a.format == Format::Csv;
     let mut t0 = None;
+    let mut progress =
+        crate::progress::DriveProgress::new("gpsdr replay", drive_seconds(&a.dir), a.out.is_none());
+    let mut poses = 0;
     let summary = replay(&a.dir, &opts, |p| {
         if std::mem::take(&mut header) {
             sink.write(|w| writeln!(w, "{CSV_HEADER}"));
         }
         let row = PoseRow::new(p, *t0.get_or_insert(p.t));
+        poses += 1;
+        progress.at(row.t_s, poses);
         sink.write(|w| match a.format {
             Format::Csv => write_csv_row(w, &row),
             Format::Json => write_json_row(w, &row),
@@ -128,6 +133,7 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
     if !sink.finish()? {
         return Ok(());
     }
+    progress.clear();
     eprintln!(
         "gpsdr replay: {} poses over {:.1} s; {} GPS fixes used, {} cut by {} outage(s); yaw LSB {} deg/s; {} fixes had no time of validity yet",
         summary.poses,
@@ -139,6 +145,31 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
         summary.adapter.gps_without_time,
     );
     Ok(())
+}
+
+/// The drive's length from the first and last stamps of its can.log (only the file's
+/// head and tail are read), for the progress; `None` when they cannot be read.
+fn drive_seconds(dir: &Path) -> Option<f64> {
+    use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
+    let stamp = |l: &str| -> Option<f64> {
+        let (s, _) = l.trim_start().strip_prefix('(')?.split_once(')')?;
+        s.parse().ok()
+    };
+    let mut f = std::fs::File::open(dir.join(gpsdr_decode::drive_folder::CAN_LOG)).ok()?;
+    let first = BufReader::new(&f)
+        .lines()
+        .take(100)
+        .map_while(Result::ok)
+        .find_map(|l| stamp(&l))?;
+    let len = f.metadata().ok()?.len();
+    f.seek(SeekFrom::Start(len.saturating_sub(4096))).ok()?;
+    let mut tail = Vec::new();
+    f.read_to_end(&mut tail).ok()?;
+    let last = String::from_utf8_lossy(&tail)
+        .lines()
+        .rev()
+        .find_map(stamp)?;
+    (last > first).then_some(last - first)
 }
 
 /// Where the poses go (a file, or standard output), keeping the first write error.

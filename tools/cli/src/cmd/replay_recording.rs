@@ -20,8 +20,14 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
     let rec = Recording::open(&a.dir).with_context(|| format!("opening {}", a.dir.display()))?;
     let mut sink = PoseSink::create(a.out.as_deref())?;
     let mut first = true;
+    // A recording's length is not known before it is read: a counter of the drive time.
+    let mut progress = crate::progress::DriveProgress::new("gpsdr replay", None, a.out.is_none());
+    let (mut t0, mut poses) = (None, 0);
     let summary = rec
         .replay(|p| {
+            let t = p.header.t_valid_ns;
+            poses += 1;
+            progress.at(t.saturating_sub(*t0.get_or_insert(t)) as f64 * 1e-9, poses);
             let v = p.inspect();
             sink.write(|w| match a.format {
                 Format::Json => writeln!(w, "{}", render::json(&v)),
@@ -36,6 +42,7 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
     if !sink.finish()? {
         return Ok(());
     }
+    progress.clear();
     eprintln!(
         "gpsdr replay: recording of gpsdr {} ({}, {}): {} inputs, {} poses, {}",
         rec.meta.gpsdr_version,

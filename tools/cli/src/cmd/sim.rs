@@ -1,6 +1,7 @@
 //! `gpsdr sim`: simulate a drive and write its folder (the work is in gpsdr-sim).
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
@@ -59,8 +60,19 @@ pub fn run(a: &SimArgs) -> anyhow::Result<()> {
         from_s: a.from,
         duration_s: a.duration,
     };
-    let files =
-        gpsdr_sim::run(&args).with_context(|| format!("gpsdr sim --scenario {}", a.scenario))?;
+    // Standard output gets the files' names only once the work is done.
+    let progress = crate::progress::Progress::new("gpsdr sim", 2, Instant::now(), false);
+    let files = gpsdr_sim::run_with(&args, |stage| match stage {
+        gpsdr_sim::Stage::Simulating => {
+            progress.step(0, &format!("simulating {} (seed {})", a.scenario, a.seed))
+        }
+        gpsdr_sim::Stage::Writing { drive_s } => progress.step(
+            1,
+            &format!("writing {drive_s:.0} s of drive to {}", a.out.display()),
+        ),
+    });
+    progress.clear();
+    let files = files.with_context(|| format!("gpsdr sim --scenario {}", a.scenario))?;
     for f in files {
         println!("{}", f.display());
     }

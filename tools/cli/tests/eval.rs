@@ -284,3 +284,45 @@ fn the_paper_preset_runs_and_an_unknown_preset_is_refused_naming_it() {
     );
     let _ = std::fs::remove_dir_all(&work);
 }
+
+/// `--smooth` (issue 25 item 2): `gpsdr replay --smooth` writes one smoothed pose per
+/// pose and moves them; `gpsdr eval --smooth` shows the smoothed row beside the causal
+/// ones; smoothing the cascade is refused, saying why.
+#[test]
+fn smoothing_replays_and_evaluates_the_rav4_cut_and_refuses_the_cascade() {
+    let rav4 = gpsdr_test_support::data("rav4/drive");
+    let causal = gpsdr(
+        &["replay", "--estimator", "joint", "--outage", "20:50"],
+        &[&rav4],
+    );
+    let smoothed = gpsdr(&["replay", "--smooth", "--outage", "20:50"], &[&rav4]);
+    let (c, s) = (
+        String::from_utf8(causal.stdout).unwrap(),
+        String::from_utf8(smoothed.stdout).unwrap(),
+    );
+    assert_eq!(c.lines().count(), s.lines().count(), "one row per pose");
+    assert_eq!(c.lines().next(), s.lines().next(), "the same header");
+    let differ = c.lines().zip(s.lines()).filter(|(a, b)| a != b).count();
+    assert!(differ > c.lines().count() / 2, "{differ} rows moved");
+    let err = String::from_utf8_lossy(&smoothed.stderr);
+    assert!(
+        err.contains("smoothed;") && err.contains("MB held"),
+        "{err}"
+    );
+
+    let out = gpsdr(&["eval", "--smooth", "--outage", "20:50"], &[&rav4]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("aided smoothed"), "{text}");
+
+    let refused = Command::new(env!("CARGO_BIN_EXE_gpsdr"))
+        .args(["replay", "--smooth", "--estimator", "cascade"])
+        .arg(&rav4)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success() && err.contains("--smooth smooths the joint filter"),
+        "{err}"
+    );
+    assert!(refused.stdout.is_empty());
+}

@@ -7,6 +7,7 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 use gpsdr_fusion::AidingMode;
 use gpsdr_replay::pose_out::{CSV_HEADER, PoseRow, write_csv_row, write_json_row};
+use gpsdr_replay::smooth::replay_smoothed;
 use gpsdr_replay::{Outage, ReplayOptions, replay};
 
 /// Run the core on a drive folder and write one pose per gyro sample (CSV or JSON).
@@ -31,9 +32,16 @@ pub struct ReplayArgs {
     pub mode: ModeArg,
     /// The filters behind the classifier: the paper's cascade, or one joint filter
     /// (docs/fusion.md, "The joint estimator"); a `gpsdrd --record` folder replays with
-    /// the estimator it was recorded with
-    #[arg(long, value_name = "NAME", default_value = "cascade", value_parser = parse_estimator)]
-    pub estimator: gpsdr_fusion::Estimator,
+    /// the estimator it was recorded with [default: cascade; joint with --smooth]
+    #[arg(long, value_name = "NAME", value_parser = parse_estimator)]
+    pub estimator: Option<gpsdr_fusion::Estimator>,
+    /// Smooth the poses with the whole drive: the joint filter forwards, its
+    /// fixed-interval smoother backwards, every pose corrected (position, heading,
+    /// calibration, uncertainty); for map-making and probe data, where the future is
+    /// known (docs/fusion.md, "The smoother"). Implies `--estimator joint`; twice the
+    /// replay's time
+    #[arg(long)]
+    pub smooth: bool,
     /// Cut GPS from START to END seconds after the drive's first input (repeatable)
     /// [default: the `outage` zones of the folder's scenario.toml, if any]
     #[arg(long = "outage", value_name = "START:END")]
@@ -100,11 +108,18 @@ pub fn options(
 
 pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
     if gpsdr_daemon::record::Recording::is_recording(&a.dir) {
+        if a.smooth {
+            anyhow::bail!(
+                "{}: --smooth runs on drive folders; a gpsdrd --record folder replays the daemon's own poses",
+                a.dir.display()
+            );
+        }
         return super::replay_recording::run(a);
     }
+    let estimator = super::eval::estimator_for(a.estimator, a.smooth)?;
     let opts = ReplayOptions {
         preset: a.preset,
-        estimator: a.estimator,
+        estimator,
         ..options(a.mode, &a.outages, a.mapping.clone(), a.metres_per_pulse)
     };
     let mut sink = PoseSink::create(a.out.as_deref())?;
@@ -114,7 +129,7 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
     let mut progress =
         crate::progress::DriveProgress::new("gpsdr replay", drive_seconds(&a.dir), a.out.is_none());
     let mut poses = 0;
-    let summary = replay(&a.dir, &opts, |p| {
+    let mut on_pose = |p: &gpsdr_fusion::Pose| {
         if std::mem::take(&mut header) {
             sink.write(|w| writeln!(w, "{CSV_HEADER}"));
         }
@@ -125,7 +140,12 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
             Format::Csv => write_csv_row(w, &row),
             Format::Json => write_json_row(w, &row),
         });
-    })
+    };
+    let (summary, smoothed) = if a.smooth {
+        replay_smoothed(&a.dir, &opts, &mut on_pose).map(|(s, st)| (s, Some(st)))
+    } else {
+        replay(&a.dir, &opts, &mut on_pose).map(|s| (s, None))
+    }
     .with_context(|| format!("replaying {}", a.dir.display()))?;
     if header {
         sink.write(|w| writeln!(w, "{CSV_HEADER}"));
@@ -144,6 +164,15 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
         summary.yaw_lsb_dps,
         summary.adapter.gps_without_time,
     );
+    if let Some(st) = smoothed {
+        eprintln!(
+            "gpsdr replay: smoothed; {:.1} MB held, {:.2} s forwards, {:.2} s backwards, {:.2} s correcting",
+            st.bytes as f64 / 1e6,
+            st.forward_s,
+            st.backward_s,
+            st.corrected_s
+        );
+    }
     Ok(())
 }
 

@@ -99,7 +99,7 @@ impl SensorClass {
     pub fn description(self) -> &'static str {
         match self {
             SensorClass::Hyundai => {
-                "the car's own ESC yaw rate (ESP12, 100 Hz) and a SiRF/u-blox-like GPS; no lever arm, wheel mismatch or CAN jitter (the default, as before issue 24)"
+                "the car's own ESC yaw rate (ESP12, 100 Hz) and a SiRF/u-blox-like GPS; the automotive installation: antenna 0.5 m ahead, rear-wheel mismatch, CAN jitter (the default)"
             }
             SensorClass::Phone => {
                 "a phone's MEMS gyro at 10 Hz on ESP12 (bias up to 1 deg/s, idle vibration) and a phone GPS (4 to 16 m, 1 s course lag); lever arm, rear-wheel mismatch, CAN jitter"

@@ -14,6 +14,7 @@ mod simulated;
 use std::path::Path;
 
 use golden_support::{Outcome, changes_file, check_or_bless, golden_dir, run, sha256_hex};
+use gpsdr_fusion::Estimator;
 use gpsdr_replay::{Outage, ReplayOptions};
 use simulated::simulate;
 
@@ -61,10 +62,25 @@ fn check_bounds(name: &str, o: &Outcome, bounds: &[Bound], windows_expected: usi
     }
 }
 
+/// The case with each estimator: the cascade's golden file is `NAME.csv`, the joint
+/// filter's (issue 25) `NAME-joint.csv`, both under the same physical bounds.
 fn case(name: &str, dir: &Path, opts: ReplayOptions, bounds: &[Bound], windows: usize) {
-    let o = run(dir, &opts);
-    check_bounds(name, &o, bounds, windows);
-    check_or_bless(name, &o);
+    case_with(name, dir, opts, [bounds, bounds], windows);
+}
+
+/// [`case`] with the bounds per estimator, `[cascade, joint]`.
+fn case_with(name: &str, dir: &Path, opts: ReplayOptions, bounds: [&[Bound]; 2], windows: usize) {
+    let estimators = [(Estimator::Cascade, ""), (Estimator::Joint, "-joint")];
+    for ((estimator, suffix), bounds) in estimators.into_iter().zip(bounds) {
+        let name = format!("{name}{suffix}");
+        let opts = ReplayOptions {
+            estimator,
+            ..opts.clone()
+        };
+        let o = run(dir, &opts);
+        check_bounds(&name, &o, bounds, windows);
+        check_or_bless(&name, &o);
+    }
 }
 
 fn sim_case(
@@ -149,15 +165,21 @@ fn sim_city_seed_1000() {
 
 #[test]
 fn sim_garage_seed_1000() {
-    sim_case(
+    let dir = simulate("golden", "garage", 1000, None, false);
+    // Heading max 35.2 deg since the noise learning (issue 24; 29.6 before): over
+    // seeds 1000..1009 its p68 fell 12.8 -> 12.1 deg and its p95 rose 32.0 -> 34.7,
+    // in both modes (docs/ACCURACY.md). The joint filter's heading max on this seed is
+    // 43.7 deg (cascade 33.0); over seeds 1000..1029 its p68 is 18.5 deg (cascade 17.7)
+    // and its p95 51.5 (43.7), one seed at 157 deg (docs/ACCURACY.md, "The joint
+    // estimator ... garage-1024"): bound 50 deg for it.
+    case_with(
         "sim-garage-1000",
-        "garage",
-        None,
-        None,
-        // Heading max 35.2 deg since the noise learning (issue 24; 29.6 before): over
-        // seeds 1000..1009 its p68 fell 12.8 -> 12.1 deg and its p95 rose 32.0 -> 34.7,
-        // in both modes (docs/ACCURACY.md).
-        &[bound("underground", 3.5, 45.0, 40.0)],
+        &dir,
+        ReplayOptions::default(),
+        [
+            &[bound("underground", 3.5, 45.0, 40.0)],
+            &[bound("underground", 3.5, 45.0, 50.0)],
+        ],
         1,
     );
 }
@@ -218,5 +240,5 @@ fn every_golden_file_is_listed_in_golden_changes() {
              without GPSDR_BLESS); expected the line {want:?}"
         );
     }
-    assert_eq!(n, 7, "golden files in {}", golden_dir().display());
+    assert_eq!(n, 14, "golden files in {}", golden_dir().display());
 }

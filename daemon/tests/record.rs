@@ -35,9 +35,20 @@ fn without_publish_time(line: &str) -> serde_json::Value {
 
 #[test]
 fn a_recorded_run_replays_to_the_same_poses_bit_for_bit() {
+    recorded_run_replays_bit_for_bit("cascade");
+}
+
+/// The same with the joint estimator (issue 25): the recording names it, the replay
+/// runs it.
+#[test]
+fn a_recorded_run_of_the_joint_estimator_replays_bit_for_bit() {
+    recorded_run_replays_bit_for_bit("joint");
+}
+
+fn recorded_run_replays_bit_for_bit(estimator: &str) {
     let drive = common::rav4();
     let (poses, lsb) = common::replay_poses(&drive);
-    let bus = TestBus::new("record");
+    let bus = TestBus::new(&format!("record-{estimator}"));
     let mapping = drive.join("mapping.toml");
     // A warm start: the calibration a previous run would have left.
     let cal_path = bus.dir.join("calibration.toml");
@@ -64,7 +75,7 @@ fn a_recorded_run_replays_to_the_same_poses_bit_for_bit() {
         &cfg,
         format!(
             "[vehicle]\nid = \"rav4\"\nmapping = {mapping:?}\n[core]\nyaw_lsb_dps = {lsb:?}\n\
-             [merge]\nexact_order = true\n[calibration]\npath = {cal_path:?}\n"
+             estimator = {estimator:?}\n[merge]\nexact_order = true\n[calibration]\npath = {cal_path:?}\n"
         ),
     )
     .unwrap();
@@ -98,6 +109,11 @@ fn a_recorded_run_replays_to_the_same_poses_bit_for_bit() {
         "one pose per gyro sample, none lost"
     );
 
+    let manifest = std::fs::read_to_string(rec.join("recording.toml")).unwrap();
+    assert!(
+        manifest.contains(&format!("estimator = {estimator:?}")),
+        "{manifest}"
+    );
     let out = Command::new(gpsdr_exe())
         .args(["replay", "--format", "json"])
         .arg(&rec)

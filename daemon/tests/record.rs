@@ -110,8 +110,10 @@ fn recorded_run_replays_bit_for_bit(estimator: &str) {
     );
 
     let manifest = std::fs::read_to_string(rec.join("recording.toml")).unwrap();
+    // The cascade is the default, which a recording leaves unsaid.
+    let named = manifest.contains(&format!("estimator = {estimator:?}"));
     assert!(
-        manifest.contains(&format!("estimator = {estimator:?}")),
+        named || (estimator == "cascade" && !manifest.contains("estimator")),
         "{manifest}"
     );
     let out = Command::new(gpsdr_exe())

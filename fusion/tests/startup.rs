@@ -313,3 +313,35 @@ fn a_stored_bias_beyond_its_bound_is_held_there_and_flagged() {
             .all(|p| p.gyro_bias_dps <= 7.0 && p.yaw_rate_dps.is_finite())
     );
 }
+
+/// Dead reckoning starts where the car is, not where it was when the starting fix was
+/// valid: the fix arrives 0.7 s late (latency and a 4800 baud epoch), 8.4 m of driving
+/// at 12 m/s. The first dead-reckoned pose is within 1 m of the truth (before the fix:
+/// 8.4 m behind it), with either estimator (the joint filter took the lag for the
+/// antenna's offset).
+#[test]
+fn dead_reckoning_starts_where_the_car_is_though_the_fix_arrives_late() {
+    let s = Sensors {
+        gps_latency_s: 0.7,
+        gps_pos_sigma_m: 0.05,
+        ..Sensors::default()
+    };
+    let drive = simulate(&[ramp(3.0, 0.0, 12.0), leg(30.0, 12.0, 0.0)], 60.0, &s, 9);
+    for estimator in [
+        gpsdr_fusion::Estimator::Cascade,
+        gpsdr_fusion::Estimator::Joint,
+    ] {
+        let mut c = cfg();
+        c.estimator = estimator;
+        let poses = run(&mut Navigator::new(c), &drive);
+        let i = poses
+            .iter()
+            .position(|p| p.heading_deg.is_some())
+            .expect("a heading");
+        let err =
+            gpsdr_fusion::geodesy::enu_offset(drive.truth[i].position, poses[i].position.unwrap())
+                .norm_m();
+        println!("{estimator:?}: first dead-reckoned pose {err:.2} m from the truth");
+        assert!(err < 1.0, "{estimator:?}: {err:.2} m");
+    }
+}

@@ -93,7 +93,7 @@ impl Navigator {
         sigma_deg: f64,
         fix: &GpsFix,
     ) {
-        self.track = Some(GeoTrack::new(p, heading_deg));
+        self.track = Some(self.track_now_from_fix(p, heading_deg, fix));
         self.noise.gps_break_run();
         self.heading_filter.reset_heading(sigma_deg);
         self.coupling = Default::default();
@@ -111,6 +111,25 @@ impl Navigator {
         }
         self.displacement_anchor = None;
         self.course_run_start = None;
+    }
+
+    /// The track at the newest gyro sample from a fix's position and heading at its time
+    /// of validity: carried forward by the odometer's distance and the gyro's turn since
+    /// then. A fix arrives 0.2 to 0.7 s after its time of validity (latency and a 4800
+    /// baud epoch), 2.5 to 9 m at 12.5 m/s: a track started at the fix's position as it
+    /// arrives is that far behind the car, which the next fix then shows as a residual
+    /// along the track (the joint filter, sure of its position at the reset, took it for
+    /// the antenna's offset: 7 m on a simulated garage drive).
+    fn track_now_from_fix(&self, p: Geodetic, heading_deg: f64, fix: &GpsFix) -> GeoTrack {
+        let mut track = GeoTrack::new(p, heading_deg);
+        if let Some(e) = self.history.at(fix.t_valid) {
+            let distance = (self.distance_m - self.pending_distance_m) - e.distance_m;
+            let turn_deg = -(self.gyro_yaw_deg - e.gyro_yaw_deg);
+            if distance.is_finite() && turn_deg.is_finite() {
+                track.advance(distance, turn_deg);
+            }
+        }
+        track
     }
 
     /// Without a direction signal: GPS velocity about 180 deg from the heading at

@@ -165,21 +165,17 @@ fn sim_city_seed_1000() {
 
 #[test]
 fn sim_garage_seed_1000() {
-    let dir = simulate("golden", "garage", 1000, None, false);
-    // Heading max 35.2 deg since the noise learning (issue 24; 29.6 before): over
-    // seeds 1000..1009 its p68 fell 12.8 -> 12.1 deg and its p95 rose 32.0 -> 34.7,
-    // in both modes (docs/ACCURACY.md). The joint filter's heading max on this seed is
-    // 43.7 deg (cascade 33.0); over seeds 1000..1029 its p68 is 18.5 deg (cascade 17.7)
-    // and its p95 51.5 (43.7), one seed at 157 deg (docs/ACCURACY.md, "The joint
-    // estimator ... garage-1024"): bound 50 deg for it.
-    case_with(
+    sim_case(
         "sim-garage-1000",
-        &dir,
-        ReplayOptions::default(),
-        [
-            &[bound("underground", 3.5, 45.0, 40.0)],
-            &[bound("underground", 3.5, 45.0, 50.0)],
-        ],
+        "garage",
+        None,
+        None,
+        // Heading max 35.2 deg since the noise learning (issue 24; 29.6 before): over
+        // seeds 1000..1009 its p68 fell 12.8 -> 12.1 deg and its p95 rose 32.0 -> 34.7,
+        // in both modes (docs/ACCURACY.md). The joint filter's is 28.2 deg on this seed
+        // since dead reckoning starts where the car is (43.7 before: the start's lag
+        // taken for the antenna's offset, fusion/tests/startup.rs).
+        &[bound("underground", 3.5, 45.0, 40.0)],
         1,
     );
 }

@@ -23,8 +23,8 @@ const GPS: GpsErrorModel = GpsErrorModel {
     sigma_m: 3.0,
 };
 
-/// Deterministic noise for the property tests (xorshift64).
-struct Rng(u64);
+/// Deterministic noise for the property tests (xorshift64); the smoother's tests too.
+pub(in crate::joint) struct Rng(pub(in crate::joint) u64);
 impl Rng {
     fn uniform(&mut self) -> f64 {
         self.0 ^= self.0 << 13;
@@ -32,7 +32,7 @@ impl Rng {
         self.0 ^= self.0 << 17;
         ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     }
-    fn gauss(&mut self, s: f64) -> f64 {
+    pub(in crate::joint) fn gauss(&mut self, s: f64) -> f64 {
         let (u, v) = (self.uniform(), self.uniform());
         s * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
     }

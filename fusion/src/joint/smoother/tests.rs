@@ -1,4 +1,5 @@
 use super::super::state::{PE, PN};
+use super::super::tests::Rng;
 use super::super::{GpsErrorModel, JointFilter, JointNoise};
 use crate::heading_filter::HeadingNoise;
 use crate::units::Enu;
@@ -13,21 +14,6 @@ fn noise() -> JointNoise {
         heading: HeadingNoise::typical(),
         odo_scale_random_walk_per_rt_s: 0.0,
         position_random_walk_m2_per_m: 0.0,
-    }
-}
-
-/// Deterministic noise (xorshift64 and Box-Muller).
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn gauss(&mut self, s: f64) -> f64 {
-        let (u, v) = (self.uniform(), self.uniform());
-        s * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
     }
 }
 

@@ -90,7 +90,7 @@ pub fn replay(
         "replaying; waiting for subscribers"
     );
     // The services keep no history: nothing published before a subscriber would reach it.
-    if !wait_until(&stop, || out.subscribed()) {
+    if !wait_until(&stop, || out.subscribed()) || !pacer.wait_for_daemon(&stop) {
         return Ok(st);
     }
     // A pose made from this process's gyro samples: published after it started. A

@@ -110,7 +110,7 @@ pub fn replay(
         );
     }
     // The services keep no history: nothing published before a subscriber would reach it.
-    if !wait_until(&stop, || publisher.subscriber_count() > 0) {
+    if !wait_until(&stop, || publisher.subscriber_count() > 0) || !pacer.wait_for_daemon(&stop) {
         return Ok(stats);
     }
     let mut keys: Vec<i64> = Vec::new();

@@ -230,6 +230,31 @@ impl PosePacer {
         })
     }
 
+    /// At speed 0 (paced by the poses alone), before the first message: wait until a
+    /// daemon publishes poses, up to the timeout (then go on, logged). The replay's own
+    /// wait for a subscriber is met by any subscriber: `gpsdr nmea-out` reads the fixes
+    /// too, and a replay that started publishing for it before `gpsdrd` had subscribed
+    /// lost its first messages; in exact order the daemon then waited for the GPS and the
+    /// GPS for a pose until the timeout (docs/RELIABILITY.md, issue 30 item 3). `gpsdrd`
+    /// subscribes to the sensors before it publishes poses, so its pose publisher means
+    /// it hears them. `false`: stopped.
+    pub fn wait_for_daemon(&mut self, stop: &AtomicBool) -> bool {
+        if self.only_with_daemon {
+            return true;
+        }
+        let since = Instant::now();
+        let ok = wait_until(stop, || {
+            self.poses.publisher_count() > 0 || since.elapsed() > self.timeout
+        });
+        if ok && self.poses.publisher_count() == 0 {
+            warn!(
+                "no daemon publishes poses after {:.0} s: publishing without it",
+                self.timeout.as_secs_f64()
+            );
+        }
+        ok
+    }
+
     /// The newest pose seen.
     pub fn last(&self) -> Option<&PoseV1> {
         self.last.as_ref()

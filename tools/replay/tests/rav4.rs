@@ -134,7 +134,7 @@ fn the_yaw_sign_monitor_agrees_with_the_toyota_mapping_and_catches_a_flipped_one
 /// The mark (issue 25): the largest error inside the cut at most a third of the causal
 /// end error, or within the two-sided budget where that is larger. The budget: a
 /// smoother can be no better than its anchors, the position at the cut's two ends (the
-/// fixes' own error against the truth: on this drive the u-blox is 3 to 4 m off the
+/// fixes' own error against the truth: on this drive the u-blox is 2 to 4 m off the
 /// truth throughout, so the causal error with GPS is that); inside, a heading error's
 /// drift is linear in distance and the two ends remove it, a bias's is quadratic and
 /// what the chord between the ends leaves of it peaks at a quarter of its end value.

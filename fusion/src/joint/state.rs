@@ -171,17 +171,23 @@ impl JointFilter {
         }
     }
 
+    /// The covariance now, to log a change of it: only while the smoother's log is on
+    /// (no copy otherwise).
+    fn p_if_logging(&self) -> Option<Mat> {
+        self.log.as_ref().map(|_| self.p)
+    }
+
     /// The covariance was `before` at `t0_s` and is `P = Phi before Phi' + Q` now.
-    fn log_transition(&mut self, t0_s: f64, phi: &Mat, before: &Mat) {
-        if let Some(l) = self.log.as_mut() {
-            l.transition(t0_s, self.t_s, phi, before, &self.p);
+    fn log_transition(&mut self, t0_s: f64, phi: &Mat, before: Option<Mat>) {
+        if let (Some(l), Some(b)) = (self.log.as_mut(), before) {
+            l.transition(t0_s, self.t_s, phi, &b, &self.p);
         }
     }
 
     /// A change of the covariance at this instant with `Phi` the identity but for
     /// `rows`, which are zero (a reset: the new error is independent of the old).
-    fn log_reset(&mut self, rows: &[usize], before: &Mat) {
-        if self.log.is_some() {
+    fn log_reset(&mut self, rows: &[usize], before: Option<Mat>) {
+        if before.is_some() {
             let mut phi = Mat::identity();
             for &r in rows {
                 phi[(r, r)] = 0.0;
@@ -277,15 +283,15 @@ impl JointFilter {
         let gps_q = (1.0 - fade * fade) * gm.sigma_m.powi(2);
         qm[(GE, GE)] = gps_q;
         qm[(GN, GN)] = gps_q;
-        let before = self.p;
+        let before = self.p_if_logging();
         self.p = phi * self.p * phi.transpose() + qm;
         crate::kalman::symmetrise(&mut self.p);
-        self.log_transition(self.t_s - t, &phi, &before);
+        self.log_transition(self.t_s - t, &phi, before);
     }
 
     /// The yaw error now becomes the clone: the start of the next window.
     pub fn take_clone(&mut self) {
-        let before = self.p;
+        let before = self.p_if_logging();
         let row = self.p.row(TH).into_owned();
         self.p.set_row(CL, &row);
         let col = self.p.column(TH).into_owned();
@@ -294,11 +300,11 @@ impl JointFilter {
         self.clone_valid = true;
         self.clone_offset_deg = 0.0;
         self.clone_t_s = self.t_s;
-        if self.log.is_some() {
+        if before.is_some() {
             let mut phi = Mat::identity();
             phi[(CL, CL)] = 0.0;
             phi[(CL, TH)] = 1.0;
-            self.log_transition(self.t_s, &phi, &before);
+            self.log_transition(self.t_s, &phi, before);
         }
     }
 
@@ -337,14 +343,14 @@ impl JointFilter {
     /// A heading adopted from an absolute reference with `sigma_deg`: independent of
     /// everything before.
     pub fn reset_heading(&mut self, sigma_deg: f64) {
-        let before = self.p;
+        let before = self.p_if_logging();
         for i in 0..N {
             self.p[(TH, i)] = 0.0;
             self.p[(i, TH)] = 0.0;
         }
         self.p[(TH, TH)] = sigma_deg.powi(2);
         self.invalidate_clone();
-        self.log_reset(&[TH], &before);
+        self.log_reset(&[TH], before);
     }
 
     /// The position was set to a fix whose error is white `sigma_white_m` plus the
@@ -352,7 +358,7 @@ impl JointFilter {
     /// error, and the GPS error state's is minus its correlated part (the estimate is 0).
     pub fn reset_position(&mut self, sigma_white_m: f64) {
         let s2 = self.gps_model.sigma_m.powi(2);
-        let before = self.p;
+        let before = self.p_if_logging();
         for i in 0..N {
             for r in [PE, PN, GE, GN] {
                 self.p[(r, i)] = 0.0;
@@ -366,34 +372,34 @@ impl JointFilter {
             self.p[(gi, pi)] = -s2;
         }
         self.gps_error = Vector2::zeros();
-        self.log_reset(&[PE, PN, GE, GN], &before);
+        self.log_reset(&[PE, PN, GE, GN], before);
     }
 
     /// The bias variance times `factor` (at least 1), as process noise.
     pub fn widen_bias(&mut self, factor: f64) {
         if factor.is_finite() && factor > 1.0 {
-            let before = self.p;
+            let before = self.p_if_logging();
             self.p[(BI, BI)] *= factor;
-            self.log_reset(&[], &before);
+            self.log_reset(&[], before);
         }
     }
 
     /// Set the bias variance (a warm start's stored sigma), units^2.
     pub fn set_bias_var(&mut self, var: f64) {
-        let before = self.p;
+        let before = self.p_if_logging();
         for i in 0..N {
             self.p[(BI, i)] = 0.0;
             self.p[(i, BI)] = 0.0;
         }
         self.p[(BI, BI)] = var;
-        self.log_reset(&[BI], &before);
+        self.log_reset(&[BI], before);
     }
 
     /// A gyro gap: the heading is uncertain by `var_deg2` more.
     pub fn add_heading_var(&mut self, var_deg2: f64) {
-        let before = self.p;
+        let before = self.p_if_logging();
         self.p[(TH, TH)] += var_deg2;
-        self.log_reset(&[], &before);
+        self.log_reset(&[], before);
         self.invalidate_clone();
     }
 

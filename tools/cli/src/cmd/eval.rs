@@ -176,31 +176,13 @@ fn drive_dirs(a: &EvalArgs, started: Instant) -> anyhow::Result<Vec<PathBuf>> {
     Ok(dirs)
 }
 
-/// The estimator `--estimator` names, or the default: the cascade, the joint filter
-/// with `--smooth` (the smoother is the joint filter's; smoothing the cascade is an
-/// error, said so).
-pub fn estimator_for(
-    given: Option<gpsdr_fusion::Estimator>,
-    smooth: bool,
-) -> anyhow::Result<gpsdr_fusion::Estimator> {
-    use gpsdr_fusion::Estimator;
-    match (given, smooth) {
-        (Some(Estimator::Cascade), true) => {
-            bail!("--smooth smooths the joint filter: leave out `--estimator cascade`")
-        }
-        (Some(e), _) => Ok(e),
-        (None, true) => Ok(Estimator::Joint),
-        (None, false) => Ok(Estimator::Cascade),
-    }
-}
-
 pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let dirs = drive_dirs(a, started)?;
     if dirs.is_empty() {
         bail!("nothing to evaluate: give drive folders, or --scenario NAME --seeds A..B");
     }
-    let estimator = estimator_for(a.estimator, a.smooth)?;
+    let estimator = super::replay::estimator_for(a.estimator, a.smooth)?;
     let mut report = a.report.as_deref().map(ReportWriter::create).transpose()?;
     let mut evals = Vec::new();
     let progress =

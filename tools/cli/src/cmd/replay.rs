@@ -77,6 +77,24 @@ impl From<ModeArg> for AidingMode {
     }
 }
 
+/// The estimator `--estimator` names, or the default: the cascade, the joint filter
+/// with `--smooth` (the smoother is the joint filter's; smoothing the cascade is an
+/// error, said so).
+pub fn estimator_for(
+    given: Option<gpsdr_fusion::Estimator>,
+    smooth: bool,
+) -> anyhow::Result<gpsdr_fusion::Estimator> {
+    use gpsdr_fusion::Estimator;
+    match (given, smooth) {
+        (Some(Estimator::Cascade), true) => {
+            anyhow::bail!("--smooth smooths the joint filter: leave out `--estimator cascade`")
+        }
+        (Some(e), _) => Ok(e),
+        (None, true) => Ok(Estimator::Joint),
+        (None, false) => Ok(Estimator::Cascade),
+    }
+}
+
 /// `cascade` or `joint` ([`gpsdr_fusion::Estimator::name`]).
 pub fn parse_estimator(s: &str) -> Result<gpsdr_fusion::Estimator, String> {
     gpsdr_fusion::Estimator::from_name(s)
@@ -116,7 +134,7 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
         }
         return super::replay_recording::run(a);
     }
-    let estimator = super::eval::estimator_for(a.estimator, a.smooth)?;
+    let estimator = estimator_for(a.estimator, a.smooth)?;
     let opts = ReplayOptions {
         preset: a.preset,
         estimator,
@@ -177,16 +195,15 @@ pub fn run(a: &ReplayArgs) -> anyhow::Result<()> {
 }
 
 /// The drive's length from the first and last stamps of its can.log (only the file's
-/// head and tail are read), for the progress; `None` when they cannot be read.
+/// head and tail are read; lines parsed as the decoder parses them), for the progress;
+/// `None` when they cannot be read.
 fn drive_seconds(dir: &Path) -> Option<f64> {
+    use gpsdr_decode::candump::parse_line;
     use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
-    let stamp = |l: &str| -> Option<f64> {
-        let (s, _) = l.trim_start().strip_prefix('(')?.split_once(')')?;
-        s.parse().ok()
-    };
+    let stamp = |l: &[u8]| parse_line(l).ok().flatten().map(|r| r.t.as_secs_f64());
     let mut f = std::fs::File::open(dir.join(gpsdr_decode::drive_folder::CAN_LOG)).ok()?;
     let first = BufReader::new(&f)
-        .lines()
+        .split(b'\n')
         .take(100)
         .map_while(Result::ok)
         .find_map(|l| stamp(&l))?;
@@ -194,10 +211,8 @@ fn drive_seconds(dir: &Path) -> Option<f64> {
     f.seek(SeekFrom::Start(len.saturating_sub(4096))).ok()?;
     let mut tail = Vec::new();
     f.read_to_end(&mut tail).ok()?;
-    let last = String::from_utf8_lossy(&tail)
-        .lines()
-        .rev()
-        .find_map(stamp)?;
+    // The tail's first line may be cut: read from the end.
+    let last = tail.split(|&b| b == b'\n').rev().find_map(stamp)?;
     (last > first).then_some(last - first)
 }
 
